@@ -100,8 +100,9 @@ def main() -> None:
     t_single = statistics.median(single)
     t_only = statistics.median(only)
     t_camp = statistics.median(camp)
+    span = f"{c.spec.duration_s} s" if c.spec.duration_s else "burnout"
     print(f"campaign {c.spec.name}: {args.draws} draws x {len(c.models)} models = {n_flights} flights of "
-          f"{(str(c.spec.duration_s) + " s") if c.spec.duration_s else "burnout"}, chunks of {c.spec.chunk_size}, dt {c.spec.dt_s} s")
+          f"{span}, chunks of {c.spec.chunk_size}, dt {c.spec.dt_s} s")
     print(f"single flight (N = 1)      : {1.0 / t_single:8.2f} flights / CPU-s  ({t_single * 1e3:.0f} ms each)")
     print(f"flights only (the batches) : {n_flights / t_only:8.2f} flights / CPU-s  ({t_only:.2f} s)")
     print(f"campaign (all machinery)   : {n_flights / t_camp:8.2f} flights / CPU-s  ({t_camp:.2f} s)")

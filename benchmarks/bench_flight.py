@@ -81,7 +81,7 @@ def cold_start() -> dict:
         out.update(json.loads(r.stdout.strip().splitlines()[-1]))
     exe = Path(sys.executable).with_name("delta-sim")
     cmd = [str(exe), "fly", str(VEHICLE), "--json"] if exe.exists() else [
-        sys.executable, "-m", "delta_sim.cli", "fly", str(VEHICLE), "--json"]
+        sys.executable, "-m", "delta_sim", "fly", str(VEHICLE), "--json"]
     with tempfile.TemporaryDirectory() as cache:
         env["NUMBA_CACHE_DIR"] = cache
         for key in ("fly_cold_wall_s", "fly_warm_wall_s"):

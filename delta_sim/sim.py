@@ -19,6 +19,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from delta_sim.dynamics import precompile as _precompile
 from delta_sim.dynamics import propagate as _prop
 from delta_sim.dynamics.state_layout import (
     D_X0, GIMBAL_PITCH, GIMBAL_YAW, RATE, ROLL_TORQUE, StateLayout, T_MASS, T_Y, T_YD, T_Z, T_ZD,
@@ -92,6 +93,7 @@ class Prepared:
         b = self.batch
         if self.rk is None:
             self.rk = np.empty((6, self.X.shape[1]))
+            _precompile.ensure()  # a cold cache: compile on both cores (first run only)
         _prop.propagate(self.model, self.X, self.DISC, self.status, self.fail_code, self.fail_t,
                         self.n_done, self.n_total, self.h_last, b.P, b.TP, b.aero, b.thr, b.wind,
                         b.pitch, b.man, b.ap_t, b.ap_m, self.dt, self.ap_every, self.rec_every,

@@ -20,20 +20,20 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 from delta_sim.analysis.harmonic import HarmonicSystem
 from delta_sim.slosh import excitation as ex
 from delta_sim.slosh.models import BAUER, BAUER_SPLIT, SPHERICAL
 
 
-@njit(cache=True)
+@kernel(python_entry=False)
 def _duffing_rhs(s0, s1, t, zeta, force, eta):
     """Eq 9 in tau = p t: alpha'' + 2 zeta alpha' + alpha - alpha^3/6 = F eta^2 cos(eta tau)."""
     return s1, force * eta * eta * math.cos(eta * t) - 2.0 * zeta * s1 - s0 + s0 * s0 * s0 / 6.0
 
 
-@njit(cache=True)
+@kernel
 def integrate_duffing(params, x0, dt, n_steps, record_every):
     """Fixed-step RK4 of Eq 9 for N oscillators.
 

@@ -52,6 +52,11 @@ _FLAG = {"duration_s": "--duration", "dt_s": "--dt", "output_rate_hz": "--output
 
 
 def run(args) -> int:
+    from delta_sim.dynamics import precompile
+
+    # on a cold cache: the RHS compiles in a second process while this one imports,
+    # reads the vehicle and designs the autopilot (delta_sim.dynamics.precompile)
+    precompile.start()
     from delta_sim.sim import simulate
     from delta_sim.vehicle import load_vehicle
 

@@ -24,6 +24,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from delta_sim.dynamics import precompile
+
+    precompile.start()  # a cold cache compiles on both cores (delta_sim.dynamics.precompile)
     from montecarlo.replay import plot_replay, replay
 
     rep = replay(args.dir, args.run, args.model)

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from delta_sim._jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def quat_to_dcm(q0, q1, q2, q3):
     """Direction cosine matrix C (body -> reference) as a 9-tuple, row-major."""
     return (
@@ -22,7 +22,7 @@ def quat_to_dcm(q0, q1, q2, q3):
     )
 
 
-@njit(cache=True)
+@kernel
 def quat_derivative(q0, q1, q2, q3, wx, wy, wz, k_norm):
     """dq/dt = 0.5 q (x) (0, w) plus ``k_norm (1 - |q|^2) q``, a term that holds |q| at 1.
 
@@ -37,7 +37,7 @@ def quat_derivative(q0, q1, q2, q3, wx, wy, wz, k_norm):
     )
 
 
-@njit(cache=True)
+@kernel
 def quat_multiply(a0, a1, a2, a3, b0, b1, b2, b3):
     """Hamilton product a (x) b."""
     return (
@@ -48,7 +48,7 @@ def quat_multiply(a0, a1, a2, a3, b0, b1, b2, b3):
     )
 
 
-@njit(cache=True)
+@kernel
 def quat_from_euler_321(yaw, pitch, roll):
     """Quaternion (body -> reference) of a yaw-pitch-roll (3-2-1) rotation, radians."""
     cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
@@ -62,7 +62,7 @@ def quat_from_euler_321(yaw, pitch, roll):
     )
 
 
-@njit(cache=True)
+@kernel
 def euler_321_from_quat(q0, q1, q2, q3):
     """(yaw, pitch, roll) in radians of a body -> reference quaternion (3-2-1 sequence)."""
     yaw = math.atan2(2.0 * (q1 * q2 + q0 * q3), q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3)

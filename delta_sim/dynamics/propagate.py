@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 from delta_sim.dynamics.kinematics import quat_multiply
 from delta_sim.dynamics.state_layout import (
@@ -46,7 +46,7 @@ ALT_FLOOR_M = -50.0
 ATT_ERR_MAX_RAD = math.radians(45.0)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(refcount=False)
 def guidance(t, s, P, pitch, man):
     """Commanded (pitch-over from vertical rad, pitch offset rad, yaw offset rad) at time t.
 
@@ -87,7 +87,7 @@ def guidance(t, s, P, pitch, man):
     return phi, dp, dyw
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(refcount=False)
 def flight_computer(t, s, P, pitch, man, ap_t, ap_m, disc):
     """One flight-computer sample: guidance, error, discrete autopilot; updates ``disc``.
 
@@ -138,7 +138,7 @@ def flight_computer(t, s, P, pitch, man, ap_t, ap_m, disc):
     disc[D_ERR_YAW] = ez
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(refcount=False, python_entry=False)
 def _record(t, x, disc, diag, rec_row):
     """One recorded row (t, state, diag, disc[0:6]); the caller has just evaluated
     :func:`vehicle_rhs` (RHS_FULL) at (t, x) to fill ``diag``. (The RHS call stays in
@@ -154,7 +154,7 @@ def _record(t, x, disc, diag, rec_row):
         rec_row[1 + ns + nd + j] = disc[j]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(refcount=False)
 def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last,
               P, TP, aero, thr, wind, pitch, man, ap_t, ap_m,
               dt, ap_every, rec_every, n_chunk, rec, n_rec, ws, diag, rk):

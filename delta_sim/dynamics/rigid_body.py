@@ -53,7 +53,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 from delta_sim.dynamics.kinematics import (
     quat_derivative,
@@ -143,7 +143,7 @@ L_VAIR = 16  #: air-relative velocity, ECI, m/s: 16..18
 L_AIRSPEED, L_QBAR = 19, 20  #: airspeed (m/s), dynamic pressure (Pa)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(python_entry=False)
 def _loads(t, s, p, wind_alt, wind_e, wind_n):
     """Environment and loads of one body at time t (s) and state s.
 
@@ -208,7 +208,7 @@ def _loads(t, s, p, wind_alt, wind_e, wind_n):
             vax, vay, vaz, v, qbar)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def rhs(t, s, p, wind_alt, wind_e, wind_n, out):
     """Time derivative of one body's 13 states (module docstring), written into ``out``."""
     ld = _loads(t, s, p, wind_alt, wind_e, wind_n)
@@ -241,7 +241,7 @@ def rhs(t, s, p, wind_alt, wind_e, wind_n, out):
     out[12] = p[j + 6] * tx + p[j + 7] * ty + p[j + 8] * tz
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def integrate(params, x0, wind_alt, wind_e, wind_n, dt, n_steps, record_every):
     """Fixed-step classical RK4 over a batch of N bodies.
 
@@ -309,7 +309,7 @@ def integrate(params, x0, wind_alt, wind_e, wind_n, dt, n_steps, record_every):
     return hist, status
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def derived_outputs(hist, params, t0, dt_out, wind_alt, wind_e, wind_n):
     """The quantities the NESC check-case files hold, from a state history.
 

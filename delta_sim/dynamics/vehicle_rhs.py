@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from delta_sim._jit import kernel
 
 from delta_sim.dynamics.kinematics import quat_derivative, quat_to_dcm
 from delta_sim.dynamics.state_layout import (
@@ -175,7 +175,7 @@ _RC12, _RC30, _RC56, _RC90, _RC132, _RC182 = (1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0
                                               1.0 / 132.0, 1.0 / 182.0)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def sin_cos(x):
     """(sin x, cos x) to double precision; Taylor polynomials for |x| < 0.25 rad (gimbal
     angles: the remainders x^15/15! and x^16/16! are below 1e-21), libm beyond. The libm pair
@@ -191,7 +191,7 @@ def sin_cos(x):
     return math.sin(x), math.cos(x)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def affine_coefficients(model, y, z, omega, gbar):
     """``(N11, N12, N21, N22, c_y, c_z)``: how the kernels respond to u and to delta_ddot.
 
@@ -223,7 +223,7 @@ def affine_coefficients(model, y, z, omega, gbar):
     return 1.0, 0.0, 0.0, 1.0, 0.0, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def axial_rate(model, y, z, yd, zd, omega, gbar):
     """Rate of the axial rise x(delta) of :func:`slosh_axial`, m/s.
 
@@ -248,7 +248,7 @@ _B = WGS84_A * (1.0 - WGS84_F)
 _EP2 = _E2 / (1.0 - _E2)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def geodetic_fast(x, y, z):
     """(sin lat, cos lat, alt_m) of an ECEF point: ONE pass of Bowring's formula, no trig.
 
@@ -272,7 +272,7 @@ def geodetic_fast(x, y, z):
     return sl, cl, alt
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def solve6_coupled(a00, a01, a02, a03, a04, a05, a11, a12, a13, a14, a15, a21, a22, a23, a24, a25, a31, a32, a33, a34, a35, a40, a41, a42, a43, a44, a45, a50, a51, a52, a53, a54, a55, b0, b1, b2, b3, b4, b5):
     """Solve the coupled 6 x 6 system ``A x = b`` (row-major scalars); returns x (6-tuple).
 
@@ -367,7 +367,7 @@ def solve6_coupled(a00, a01, a02, a03, a04, a05, a11, a12, a13, a14, a15, a21, a
     return x0, x1, x2, x3, x4, x5
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@kernel(refcount=False)
 def vehicle_rhs(model, t, s, P, TP, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds, diag, ws, mode=RHS_FULL):
     """ds = f(t, s) for one vehicle; fills ``diag`` (DG_*, DT_*) as a by-product.
 

@@ -1,5 +1,5 @@
 """Environment models: WGS-84 Earth and rotation, J2 gravity, U.S. Standard Atmosphere 1976,
-tabulated wind. Every per-step function is ``numba.njit(cache=True)`` over scalars (SI)."""
+tabulated wind. Every per-step function is a compiled ``delta_sim._jit.kernel`` over scalars (SI)."""
 
 from delta_sim.environment.atmosphere import us76, us76_array
 from delta_sim.environment.earth import (

@@ -44,7 +44,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 #: Standard sea-level gravity g0', m/s^2 (per geopotential metre).
 G0 = 9.80665
@@ -107,13 +107,13 @@ _UP_LNP = np.log(_UP_P)
 _UP_LNRHO = np.log(_UP_RHO)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def geometric_to_geopotential(alt_m):
     """Geopotential altitude H (m') of a geometric altitude Z (m): H = r0 Z / (r0 + Z)."""
     return R0_GEOPOTENTIAL * alt_m / (R0_GEOPOTENTIAL + alt_m)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def upper_kinetic_temperature(alt_m):
     """Kinetic temperature, K, of the Standard's defining profile at Z >= 86 km (geometric m).
 
@@ -135,7 +135,7 @@ def upper_kinetic_temperature(alt_m):
     return 1000.0 - 640.0 * math.exp(-0.01875e-3 * xi)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def us76(alt_m):
     """U.S. Standard Atmosphere 1976 at geometric altitude alt_m (m).
 
@@ -168,18 +168,19 @@ def us76(alt_m):
             ratio = _M_RATIO[j] + w * (_M_RATIO[j + 1] - _M_RATIO[j])
         return tm * ratio, p, rho, c
     # Continuation above 86 km: piecewise exponential in the Standard's Table I.
+    # the layer j with _UP_Z[j] <= Z < _UP_Z[j + 1], the last layer continued above its top
+    # (a scan of the 20 levels: np.searchsorted cost ~0.5 s of compilation per cold start)
     n = _UP_Z.shape[0]
-    if alt_m >= _UP_Z[n - 1]:
-        j = n - 2
-    else:
-        j = np.searchsorted(_UP_Z, alt_m, side="right") - 1
+    j = 0
+    while j < n - 2 and alt_m >= _UP_Z[j + 1]:
+        j += 1
     w = (alt_m - _UP_Z[j]) / (_UP_Z[j + 1] - _UP_Z[j])
     p = math.exp(_UP_LNP[j] + w * (_UP_LNP[j + 1] - _UP_LNP[j]))
     rho = math.exp(_UP_LNRHO[j] + w * (_UP_LNRHO[j + 1] - _UP_LNRHO[j]))
     return upper_kinetic_temperature(alt_m), p, rho, math.sqrt(GAMMA_AIR * p / rho)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def us76_array(alt_m):
     """:func:`us76` over a 1-D float array; returns four arrays (T K, p Pa, rho kg/m^3, c m/s)."""
     n = alt_m.shape[0]

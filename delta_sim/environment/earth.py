@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 #: WGS-84 semi-major axis (equatorial radius), m.
 WGS84_A = 6378137.0
@@ -50,7 +50,7 @@ GM_EARTH = 3.986004418e14
 J2_EARTH = 1.08262668e-3
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def geodetic_to_ecef(lat_rad, lon_rad, alt_m):
     """ECEF position (x, y, z) in m of a geodetic latitude, longitude (rad) and height above
     the WGS-84 ellipsoid (m).
@@ -68,7 +68,7 @@ def geodetic_to_ecef(lat_rad, lon_rad, alt_m):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def ecef_to_geodetic(x, y, z):
     """Geodetic (lat_rad, lon_rad, alt_m) of an ECEF position in m (WGS-84).
 
@@ -109,7 +109,7 @@ def ecef_to_geodetic(x, y, z):
     return math.atan2(num, den), math.atan2(y, x), alt
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def ned_to_ecef_dcm(lat_rad, lon_rad):
     """Direction cosine matrix NED -> ECEF at a geodetic latitude/longitude (rad), as a
     9-tuple, row-major: ``v_ecef = C v_ned``. Its columns are the north, east and down unit
@@ -125,7 +125,7 @@ def ned_to_ecef_dcm(lat_rad, lon_rad):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def eci_to_ecef(x, y, z, t_s):
     """Rotate an ECI vector into ECEF axes at time t (s), ECI = ECEF at t = 0:
     ``r_ecef = R3(OMEGA_EARTH t) r_eci``."""
@@ -135,7 +135,7 @@ def eci_to_ecef(x, y, z, t_s):
     return c * x + s * y, -s * x + c * y, z
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def ecef_to_eci(x, y, z, t_s):
     """Inverse of :func:`eci_to_ecef`: ``r_eci = R3(-OMEGA_EARTH t) r_ecef``."""
     th = OMEGA_EARTH * t_s

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from delta_sim._jit import kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def gravity_j2(x, y, z, gm, j2, re):
     """Gravitational acceleration (gx, gy, gz), m/s^2, at (x, y, z) m in an Earth-centred
     frame whose z axis is the Earth's spin axis.

@@ -8,12 +8,12 @@ Python, so that the hot loop never checks.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 from delta_sim.errors import InputError
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def wind_en(alt_m, table_alt_m, table_east_m_s, table_north_m_s):
     """Wind (east_m_s, north_m_s) at altitude alt_m by linear interpolation.
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 from delta_sim.slosh.models import slosh_accel
 
@@ -27,7 +27,7 @@ P_OMEGA_F = 7  #: forcing circular frequency Omega, rad/s
 N_PARAMS = 8
 
 
-@njit(cache=True)
+@kernel
 def _rhs(model, t, s, p, out):
     uy = p[P_X0] * p[P_OMEGA_F] ** 2 * math.cos(p[P_OMEGA_F] * t)
     ydd, zdd = slosh_accel(
@@ -40,7 +40,7 @@ def _rhs(model, t, s, p, out):
     out[3] = zdd
 
 
-@njit(cache=True)
+@kernel
 def integrate_base_excited(model, params, x0, dt, n_steps, record_every):
     """Fixed-step RK4 over N base-excited tanks.
 

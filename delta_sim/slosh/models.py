@@ -20,14 +20,15 @@ recomputed from the fill level and acceleration. The linear models use ``zeta_r`
 damping a planar wave through the tank axis sees, which is what linear autopilot analysis
 uses); the nonlinear axisymmetric models split it (Eq 26). All derivations: docs/models.md.
 
-Every kernel is ``numba.njit(cache=True)``; they are also callable from Python.
+Every kernel is a compiled ``delta_sim._jit.kernel``; all but ``_split_damping`` are also
+callable from Python.
 """
 
 from __future__ import annotations
 
 import math
 
-from numba import njit
+from delta_sim._jit import kernel
 
 SPRING = 0
 PENDULUM = 1
@@ -64,7 +65,7 @@ R_EPS_REL = 1.0e-9
 #: caller detects as a non-finite state; nothing is clipped).
 
 
-@njit(cache=True)
+@kernel
 def model_stiffness(model, omega, gbar):
     """Curvature ``k`` of the surface the slosh mass moves on, 1/m.
 
@@ -77,7 +78,7 @@ def model_stiffness(model, omega, gbar):
     return 0.0
 
 
-@njit(cache=True)
+@kernel(python_entry=False)
 def _split_damping(y, z, yd, zd, py, pz, zeta_r, zeta_t, omega, radius):
     """``R_d p`` of Eq 26 for a vector p, with the regularised radial projector P.
 
@@ -93,7 +94,7 @@ def _split_damping(y, z, yd, zd, py, pz, zeta_r, zeta_t, omega, radius):
     return zeta_t * py + cd * y + cv * yd, zeta_t * pz + cd * z + cv * zd
 
 
-@njit(cache=True)
+@kernel
 def slosh_accel(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha, radius):
     """Relative acceleration ``(ydd, zdd)`` of the slosh mass, m/s^2."""
     w2 = omega * omega
@@ -136,7 +137,7 @@ def slosh_accel(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha,
     return by - sm * y, bz - sm * z
 
 
-@njit(cache=True)
+@kernel
 def slosh_axial(model, y, z, yd, zd, ydd, zdd, omega, gbar):
     """Axial position and acceleration ``(x, xdd)`` of the mass relative to its rest point.
 
@@ -162,7 +163,7 @@ def slosh_axial(model, y, z, yd, zd, ydd, zdd, omega, gbar):
     return 0.0, 0.0
 
 
-@njit(cache=True)
+@kernel
 def slosh_energy(model, y, z, yd, zd, omega, gbar, alpha, radius):
     """Mechanical energy per unit slosh mass (kinetic + potential), J/kg.
 
@@ -185,7 +186,7 @@ def slosh_energy(model, y, z, yd, zd, omega, gbar, alpha, radius):
     return 0.5 * vv + 0.5 * k2 * dv * dv + 0.5 * w2 * r2 + 0.25 * w2 * alpha * r2 * r2 / (radius * radius)
 
 
-@njit(cache=True)
+@kernel
 def slosh_tank_force(model, mass, y, z, yd, zd, ydd, zdd, uy, uz, omega, gbar):
     """Force the slosh mass exerts on the tank, N, in tank axes ``(x, y, z)``.
 
@@ -199,7 +200,7 @@ def slosh_tank_force(model, mass, y, z, yd, zd, ydd, zdd, uy, uz, omega, gbar):
     return mass * (-gbar - xdd), mass * (uy - ydd), mass * (uz - zdd)
 
 
-@njit(cache=True)
+@kernel
 def angular_momentum_axial(y, z, yd, zd):
     """Angular momentum per unit mass about the tank axis, ``y zdot - z ydot``, m^2/s."""
     return y * zd - z * yd

@@ -13,7 +13,7 @@ small angles of attack of a controlled ascent), plus the pitch/yaw damping momen
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 
 #: columns of the aero table
@@ -24,7 +24,7 @@ A_XCP = 3
 N_AERO_COLS = 4
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def aero_coefficients(mach, table, n):
     """(C_A, C_N_alpha per rad, x_cp m) at Mach ``mach`` from ``table[:n]``, linear in Mach,
     held beyond the ends (one bisection for the three columns)."""

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 from delta_sim.slosh.damping import SMOOTH_WALL_COEFF
 from delta_sim.slosh.modal import EPSILON_1
@@ -39,7 +39,7 @@ H_MIN_REL = 1.0e-4
 GBAR_MIN = 1.0e-3
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def tank_fill(radius_m, bottom_x_m, density_kg_m3, liquid_kg, mass_scale, sloshing):
     """Fill and mode-1 mechanical analog of one tank (Eqs 3-4).
 
@@ -68,7 +68,7 @@ def tank_fill(radius_m, bottom_x_m, density_kg_m3, liquid_kg, mass_scale, sloshi
     return h, ms, bottom_x_m + hs, m0, bottom_x_m + h0, i0, th
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def slosh_frequency(radius_m, tanh_term, gbar_m_s2, frequency_scale):
     """Eq 1 for the first mode, rad/s, times ``frequency_scale``; gbar floored at GBAR_MIN."""
     g = max(gbar_m_s2, GBAR_MIN)
@@ -80,7 +80,7 @@ def smooth_wall_coefficient(viscosity_m2_s: float, radius_m: float) -> float:
     return SMOOTH_WALL_COEFF * math.sqrt(viscosity_m2_s) * radius_m ** -0.75
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def smooth_wall_zeta(viscosity_m2_s, radius_m, gbar_m_s2):
     """Eqs 28-29: smooth-wall damping ratio of the first mode (gbar floored at GBAR_MIN):
     ``delta = 5.23 nu^(1/2) a^(-3/4) g^(-1/4)``, ``zeta = [1 + (2 pi / delta)^2]^(-1/2)``."""
@@ -90,7 +90,7 @@ def smooth_wall_zeta(viscosity_m2_s, radius_m, gbar_m_s2):
     return 1.0 / math.sqrt(1.0 + r * r)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def smooth_wall_zeta_fast(two_pi_over_coefficient, gbar_quarter):
     """:func:`smooth_wall_zeta` from precomputed pieces (the hot loop shares ``g^(1/4)``
     between tanks): ``2 pi / delta = (2 pi / coefficient) g^(1/4)`` with ``coefficient`` =

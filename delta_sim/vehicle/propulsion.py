@@ -13,13 +13,13 @@ and within one propellant between its tanks in proportion to their loads.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from delta_sim._jit import kernel
 
 #: standard gravity used in the definition of specific impulse, m/s^2
 G0 = 9.80665
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def table_bracket(x, table, n):
     """Rows ``lo, hi`` of ``table[:n]`` around x (by bisection on column 0) and the weight
     ``w`` of row hi; outside the table both rows are the end row and w = 0 (held)."""
@@ -38,14 +38,14 @@ def table_bracket(x, table, n):
     return lo, hi, (x - table[lo, 0]) / (table[hi, 0] - table[lo, 0])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def table_interp(x, table, n, col):
     """Linear interpolation of column ``col`` of ``table[:n]`` against column 0, held outside."""
     lo, hi, w = table_bracket(x, table, n)
     return table[lo, col] + w * (table[hi, col] - table[lo, col])
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def table_interp2(x, table, n, c1, c2):
     """:func:`table_interp` of two columns with one bisection."""
     lo, hi, w = table_bracket(x, table, n)
@@ -53,7 +53,7 @@ def table_interp2(x, table, n, c1, c2):
             table[lo, c2] + w * (table[hi, c2] - table[lo, c2]))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def thrust_and_flow(throttle, thrust_vac_n, isp_g0_m_s, exit_area_m2, p_ambient_pa):
     """(thrust N, mass flow kg/s). Thrust is floored at 0 (no suction thrust)."""
     tv = throttle * thrust_vac_n

@@ -1,0 +1,59 @@
+"""How the package compiles its numeric kernels: one decorator, one set of numba options.
+
+Every compiled function of the package is ``@kernel`` (or ``@kernel(...)``)::
+
+    @kernel
+    def us76(alt_m): ...
+
+    @kernel(refcount=False, python_entry=False)
+    def solve6_coupled(...): ...
+
+Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.md section 8):
+
+* ``cache=True``: compiled code is kept on disk (``__pycache__`` beside the source, or
+  ``NUMBA_CACHE_DIR``); :mod:`delta_sim._numba_cache` drops it when a compiled source changes.
+* ``error_model="numpy"``: IEEE arithmetic (x / 0 gives inf or nan, which the propagator
+  reports as a non-finite state) instead of a zero test and a Python exception path per
+  division: less code to compile and no branch in the hot path. Results are unchanged
+  wherever the divisor is non-zero.
+* ``no_cfunc_wrapper=True``: no C-ABI entry point. Nothing here takes a kernel's address;
+  numba builds one for every function otherwise (~15 ms of compilation each).
+* ``python_entry=False`` (numba's ``no_cpython_wrapper``) for private helpers that only
+  compiled code calls: no Python entry point (~20 ms less compilation each). A Python call
+  of such a function crashes the interpreter (numba does not check), so it is allowed only
+  for underscore names, and ``tests/test_jit.py`` checks that no plain Python code calls one.
+* ``refcount=False`` (numba's ``_nrt=False``) for allocation-free functions on the per-step
+  path: no atomic reference-count updates of the array arguments and views (they were a fifth
+  of the flight's time). A function that allocates must keep the default.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+BASE_OPTIONS = {"cache": True, "error_model": "numpy", "no_cfunc_wrapper": True}
+
+
+def kernel_options(*, refcount: bool = True, python_entry: bool = True) -> dict:
+    """The numba options :func:`kernel` passes for these choices."""
+    opts = dict(BASE_OPTIONS)
+    if not refcount:
+        opts["_nrt"] = False
+    if not python_entry:
+        opts["no_cpython_wrapper"] = True
+    return opts
+
+
+def kernel(fn=None, *, refcount: bool = True, python_entry: bool = True):
+    """``numba.njit`` with the package's options (module docstring); bare or with arguments."""
+    opts = kernel_options(refcount=refcount, python_entry=python_entry)
+
+    def compile_(f):
+        if not python_entry and not f.__name__.startswith("_"):
+            # numba gives no error for a Python call of such a function: it crashes the
+            # interpreter. Private names keep that risk inside the module that owns them.
+            raise ValueError(f"kernel {f.__qualname__}: python_entry=False is for private "
+                             "(underscore) helpers that only compiled code calls")
+        return njit(**opts)(f)
+
+    return compile_ if fn is None else compile_(fn)

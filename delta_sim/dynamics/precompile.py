@@ -1,0 +1,147 @@
+"""Compile the flight kernels on both cores when their on-disk cache is cold.
+
+The first flight of a fresh installation compiles about forty numba functions. Most of that
+time is one chain: the slosh, environment and vehicle kernels, then :func:`vehicle_rhs`
+(~4 s with them on the 2-core box), then :func:`propagate`, which links it (~2 s). The
+flight computer and recorder (~1.5 s), and whatever the caller does before its first flight
+(``delta-sim fly`` imports python-control, ~1.5 s, and reads the vehicle), do not depend
+on that chain. So, when the cache lacks the flight kernels, :func:`start` forks a child that
+compiles :func:`vehicle_rhs` into the cache while this process compiles the flight computer
+and the recorder and then goes on with its own work; :func:`finish` (called by
+:meth:`delta_sim.sim.Prepared.run` before the first propagation) waits for the child, and
+numba then loads :func:`vehicle_rhs` from the cache while it compiles :func:`propagate`.
+
+The compiled code is the same either way (``tests/test_precompile.py`` flies a cold
+parallel and a cold serial start and compares every recorded value bit for bit), so this
+only moves work between processes. Measured in docs/vehicle.md section 8.
+
+It runs only where it is safe and useful, and otherwise compiles in this process as before:
+numba's JIT enabled; ``os.fork`` available; a single thread in this process (forking a
+threaded process can copy locks other threads hold); not inside a worker process of a pool
+(``multiprocessing.parent_process()``); ``DELTA_SIM_PARALLEL_COMPILE`` not set to ``0``.
+"""
+
+from __future__ import annotations
+
+import atexit
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+
+from numba import config as _numba_config
+from numba import types as nt
+
+from delta_sim.dynamics import propagate as _prop
+from delta_sim.dynamics import vehicle_rhs as _rhs
+
+_F8 = nt.float64
+_I8 = nt.int64
+
+
+def _a(ndim: int):
+    return nt.Array(nt.float64, ndim, "C")
+
+
+#: argument types of the flight kernels as :class:`delta_sim.sim.Prepared` calls them
+#: (float64 / int64, C-contiguous arrays; tests/test_precompile.py checks they are the ones
+#: a flight compiles)
+RHS_ARGS = (_I8, _F8, _a(1), _a(1), _a(2), _a(2), _a(2), _a(2), _F8, _F8, _F8, _a(1), _a(1), _a(1), _I8)
+FLIGHT_COMPUTER_ARGS = (_F8, _a(1), _a(1), _a(2), _a(2), _a(1), _a(2), _a(1))
+RECORD_ARGS = (_F8, _a(1), _a(1), _a(1), _a(1))
+PROPAGATE_ARGS = (
+    _I8, _a(2), _a(2), nt.Array(_I8, 1, "C"), nt.Array(_I8, 1, "C"), _a(1), nt.Array(_I8, 1, "C"),
+    nt.Array(_I8, 1, "C"), _a(1), _a(2), _a(3), _a(3), _a(3), _a(3), _a(3), _a(3), _a(2), _a(3),
+    _F8, _I8, _I8, _I8, _a(3), nt.Array(_I8, 1, "C"), _a(2), _a(2), _a(2),
+)
+
+_child_pid: int | None = None
+_done = False
+#: True once this process has forked a compiling child (for tests and diagnostics)
+forked = False
+
+
+def is_cached(dispatcher, args) -> bool | None:
+    """Whether numba's on-disk cache holds ``dispatcher`` compiled for ``args`` (None: unknown).
+
+    Reads the cache index the way numba does before compiling (private numba API, hence
+    the None on any surprise)."""
+    try:
+        cache = dispatcher._cache
+        key = cache._index_key(tuple(args), dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:
+        return None
+
+
+def _parallel_allowed() -> bool:
+    return (os.environ.get("DELTA_SIM_PARALLEL_COMPILE", "1") != "0"
+            and not _numba_config.DISABLE_JIT
+            and hasattr(os, "fork")
+            and threading.active_count() == 1
+            and multiprocessing.parent_process() is None)
+
+
+def start() -> bool:
+    """Begin compiling the flight kernels (idempotent). True when a child was forked.
+
+    Call it as early as possible in a command that will fly; :func:`finish` completes it."""
+    global _child_pid, _done, forked
+    if _done or _child_pid is not None:
+        return _child_pid is not None
+    if is_cached(_prop.propagate, PROPAGATE_ARGS) is not False:
+        _done = True  # warm (or unknown): numba loads or compiles as usual
+        return False
+    if not _parallel_allowed() or is_cached(_rhs.vehicle_rhs, RHS_ARGS) is not False:
+        _done = True
+        return False
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the child: compile the RHS chain into the cache, then leave at once
+        code = 1
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
+            _rhs.vehicle_rhs.compile(RHS_ARGS)
+            code = 0
+        finally:
+            os._exit(code)
+    _child_pid = pid
+    forked = True
+    atexit.register(_abandon)
+    # meanwhile, here: the kernels that do not depend on the RHS
+    _prop.flight_computer.compile(FLIGHT_COMPUTER_ARGS)
+    _prop._record.compile(RECORD_ARGS)
+    return True
+
+
+def finish() -> None:
+    """Wait for the child of :func:`start`, if any (cheap when there is none)."""
+    global _child_pid, _done
+    if _child_pid is not None:
+        try:
+            os.waitpid(_child_pid, 0)
+        except ChildProcessError:
+            pass
+        _child_pid = None
+    _done = True
+
+
+def ensure() -> None:
+    """:func:`start` then :func:`finish`: what the first propagation of a process calls."""
+    if not _done:
+        start()
+        finish()
+
+
+def _abandon() -> None:
+    """At exit before :func:`finish`: stop the child (numba writes cache files atomically)."""
+    global _child_pid
+    if _child_pid is not None:
+        try:
+            os.kill(_child_pid, signal.SIGTERM)
+            os.waitpid(_child_pid, 0)
+        except (ProcessLookupError, ChildProcessError):
+            pass
+        _child_pid = None

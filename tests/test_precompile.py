@@ -1,0 +1,56 @@
+"""Cold start on both cores (delta_sim.dynamics.precompile): the same compiled flight.
+
+Two fresh processes with empty numba caches fly the same short flight, one compiling the
+RHS in a forked child (the default) and one in-process (DELTA_SIM_PARALLEL_COMPILE=0).
+Every recorded value must agree bit for bit, the parallel one must have loaded the RHS
+from the child's cache, and the argument types precompile declares must be exactly the
+ones the flight compiles (else the child's work would be wasted, silently)."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+_FLY = textwrap.dedent("""
+    import hashlib, json
+    import numpy as np
+    from delta_sim.dynamics import precompile, propagate, vehicle_rhs
+    from delta_sim.sim import simulate
+    from delta_sim.vehicle import load_vehicle
+    res = simulate(load_vehicle("vehicles/representative_booster.yaml"), slosh_model="bauer", duration_s=2.0)
+    h = hashlib.sha256()
+    for k in sorted(res.channels):
+        h.update(np.ascontiguousarray(res.channels[k]).tobytes())
+    print(json.dumps({
+        "forked": precompile.forked,
+        "hash": h.hexdigest(),
+        "rhs_cache_hits": sum(vehicle_rhs.vehicle_rhs.stats.cache_hits.values()),
+        "signatures_match": (
+            vehicle_rhs.vehicle_rhs.signatures == [precompile.RHS_ARGS]
+            and propagate.propagate.signatures == [precompile.PROPAGATE_ARGS]
+            and propagate.flight_computer.signatures == [precompile.FLIGHT_COMPUTER_ARGS]
+            and propagate._record.signatures == [precompile.RECORD_ARGS]),
+    }))
+""")
+
+
+def _fly(cache_dir, parallel: bool = True) -> dict:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir), DELTA_SIM_PARALLEL_COMPILE="1" if parallel else "0")
+    out = subprocess.run([sys.executable, "-c", _FLY], env=env, cwd=ROOT, check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_cold_parallel_start_compiles_the_same_flight(tmp_path):
+    par = _fly(tmp_path / "par")
+    ser = _fly(tmp_path / "ser", parallel=False)
+    assert par["forked"] and not ser["forked"]
+    assert par["rhs_cache_hits"] == 1 and ser["rhs_cache_hits"] == 0
+    assert par["signatures_match"] and ser["signatures_match"]
+    assert par["hash"] == ser["hash"]
+    # the same cache, now warm: nothing is forked and the flight is the same
+    warm = _fly(tmp_path / "par")
+    assert not warm["forked"] and warm["hash"] == par["hash"]
