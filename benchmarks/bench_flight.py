@@ -1,6 +1,6 @@
 """Speed benchmark (not a test): our 6-DoF flight against the C performance reference.
 
-    .venv/bin/python benchmarks/bench_flight.py [--repeats 5] [--batch 8] [--cold]
+    .venv/bin/python benchmarks/bench_flight.py [--repeats 5] [--batch 8] [--cold [ROUNDS]]
 
 In one invocation it
 
@@ -17,12 +17,13 @@ In one invocation it
 3. flies a batch of ``--batch`` copies in one call (lockstep) and reports flights/s;
 4. prints flights per CPU-second for each and the ratio ours / C (the target is <= 2), with
    the wall-clock times beside the CPU times;
-5. with ``--cold``: the cold start in fresh processes with an empty numba cache
-   (``NUMBA_CACHE_DIR`` set to a new temporary directory, so the checkout's caches are
-   neither used nor touched): CPU and wall time of the first ``simulate`` call (numba
-   compilation of the flight kernels), then the wall time of
-   ``delta-sim fly vehicles/representative_booster.yaml --json`` cold (compiling) and warm
-   (from the cache the cold run wrote).
+5. with ``--cold [ROUNDS]`` (default 3 rounds): the cold start in fresh processes with empty
+   numba caches (``NUMBA_CACHE_DIR`` set to new temporary directories, so the checkout's
+   caches are neither used nor touched), each round after a run of the C reference: wall
+   and CPU time of the first ``simulate`` call (the compilation of the flight kernels; CPU
+   of this process and of the child that compiles the RHS), then the wall time of
+   ``delta-sim fly vehicles/representative_booster.yaml --json`` cold as shipped, cold in one
+   process (``DELTA_SIM_PARALLEL_COMPILE=0``) and warm (from the cache the cold run wrote).
 
 CPU time (``time.process_time``), medians of the repeats: the box is shared, and the ratio
 measured in the same invocation stays meaningful when absolute times do not.
@@ -57,37 +58,60 @@ def c_reference(exe: str, n_flights: int = 5, n_steps: int = 30000) -> dict:
 
 
 _COLD_FIRST_CALL = """
-import json, time
+import json, os, time
 t0 = time.process_time(); w0 = time.perf_counter()
 from delta_sim.sim import simulate
 from delta_sim.vehicle import load_vehicle
 v = load_vehicle({vehicle!r})
 t1 = time.process_time(); w1 = time.perf_counter()
 simulate(v, slosh_model="bauer", duration_s=1.0)
+ch = os.times()
 print(json.dumps({{"import_cpu_s": t1 - t0, "import_wall_s": w1 - w0,
-                  "first_call_cpu_s": time.process_time() - t1, "first_call_wall_s": time.perf_counter() - w1}}))
+                  "first_call_cpu_s": time.process_time() - t1, "first_call_wall_s": time.perf_counter() - w1,
+                  "children_cpu_s": ch.children_user + ch.children_system}}))
 """
 
 
-def cold_start() -> dict:
-    """Cold compilation and cold/warm ``delta-sim fly --json``, each in a fresh process with
-    an empty numba cache directory of its own."""
-    out = {}
-    env = dict(os.environ)
-    with tempfile.TemporaryDirectory() as cache:
-        env["NUMBA_CACHE_DIR"] = cache
-        r = subprocess.run([sys.executable, "-c", _COLD_FIRST_CALL.format(vehicle=str(VEHICLE))], env=env,
-                           check=True, capture_output=True, text=True, cwd=ROOT)
-        out.update(json.loads(r.stdout.strip().splitlines()[-1]))
+def _timed(cmd, env) -> float:
+    w = time.perf_counter()
+    subprocess.run(cmd, env=env, check=True, capture_output=True, cwd=ROOT)
+    return time.perf_counter() - w
+
+
+def cold_start(c_exe: str, rounds: int) -> dict:
+    """Cold starts, each in a fresh process with an empty numba cache directory of its own
+    (``NUMBA_CACHE_DIR``; the checkout's caches are neither used nor touched), in ``rounds``
+    rounds, each after a run of the C reference (the box's speed at that moment):
+
+    * the first ``simulate`` call (compilation of the flight kernels), wall and CPU time;
+    * ``delta-sim fly ... --json`` cold as shipped (the RHS compiled in a second process,
+      delta_sim.dynamics.precompile), cold in one process (``DELTA_SIM_PARALLEL_COMPILE=0``),
+      and warm (from the cache the cold run wrote)."""
     exe = Path(sys.executable).with_name("delta-sim")
-    cmd = [str(exe), "fly", str(VEHICLE), "--json"] if exe.exists() else [
+    fly = [str(exe), "fly", str(VEHICLE), "--json"] if exe.exists() else [
         sys.executable, "-m", "delta_sim", "fly", str(VEHICLE), "--json"]
-    with tempfile.TemporaryDirectory() as cache:
-        env["NUMBA_CACHE_DIR"] = cache
-        for key in ("fly_cold_wall_s", "fly_warm_wall_s"):
-            w = time.perf_counter()
-            subprocess.run(cmd, env=env, check=True, capture_output=True, cwd=ROOT)
-            out[key] = time.perf_counter() - w
+    keys = ("first_call_wall_s", "first_call_cpu_s", "first_call_children_cpu_s",
+            "fly_cold_wall_s", "fly_cold_one_process_wall_s", "fly_warm_wall_s", "c_reference_s_per_flight")
+    runs = {k: [] for k in keys}
+    for _ in range(rounds):
+        runs["c_reference_s_per_flight"].append(statistics.median(c_reference(c_exe)["cpu_times"]))
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            r = subprocess.run([sys.executable, "-c", _COLD_FIRST_CALL.format(vehicle=str(VEHICLE))], env=env,
+                               check=True, capture_output=True, text=True, cwd=ROOT)
+            first = json.loads(r.stdout.strip().splitlines()[-1])
+            runs["first_call_wall_s"].append(first["first_call_wall_s"])
+            runs["first_call_cpu_s"].append(first["first_call_cpu_s"])
+            runs["first_call_children_cpu_s"].append(first["children_cpu_s"])
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            runs["fly_cold_wall_s"].append(_timed(fly, env))
+            runs["fly_warm_wall_s"].append(_timed(fly, env))
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache, DELTA_SIM_PARALLEL_COMPILE="0")
+            runs["fly_cold_one_process_wall_s"].append(_timed(fly, env))
+    out = {k: statistics.median(v) for k, v in runs.items()}
+    out["rounds"] = runs
     return out
 
 
@@ -95,7 +119,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5, help="timed flights (count)")
     ap.add_argument("--batch", type=int, default=8, help="vehicles in the lockstep batch run (count)")
-    ap.add_argument("--cold", action="store_true", help="also measure the cold start (fresh numba cache)")
+    ap.add_argument("--cold", type=int, nargs="?", const=3, default=0, metavar="ROUNDS",
+                    help="also measure the cold start (fresh numba caches), in ROUNDS rounds (count; default 3)")
     args = ap.parse_args(argv)
 
     t0 = time.process_time()
@@ -156,7 +181,8 @@ def main(argv=None) -> int:
         "load_average": os.getloadavg(),
     }
     if args.cold:
-        report["cold_start"] = cold_start()
+        with tempfile.TemporaryDirectory() as tmp:
+            report["cold_start"] = cold_start(build_c_reference(tmp), args.cold)
         report["load_average_after_cold"] = os.getloadavg()
     print(json.dumps(report, indent=2))
     print(f"C reference: {1.0 / c_cpu:.1f} flights/s; ours: {1.0 / ours_prop:.1f} flights/s "
@@ -165,9 +191,12 @@ def main(argv=None) -> int:
           f"interleaved rounds; target <= 2)", file=sys.stderr)
     if args.cold:
         c = report["cold_start"]
-        print(f"cold start: first compilation {c['first_call_cpu_s']:.1f} s CPU ({c['first_call_wall_s']:.1f} s "
-              f"wall); delta-sim fly --json {c['fly_cold_wall_s']:.1f} s wall cold, {c['fly_warm_wall_s']:.1f} s "
-              f"warm", file=sys.stderr)
+        print(f"cold start (medians of {args.cold} rounds, C reference {c['c_reference_s_per_flight'] * 1e3:.0f} ms "
+              f"per flight in them): first simulate {c['first_call_wall_s']:.1f} s wall "
+              f"({c['first_call_cpu_s']:.1f} s CPU here + {c['first_call_children_cpu_s']:.1f} s in the compiling "
+              f"child); delta-sim fly --json {c['fly_cold_wall_s']:.1f} s wall cold "
+              f"({c['fly_cold_one_process_wall_s']:.1f} s in one process), {c['fly_warm_wall_s']:.1f} s warm "
+              f"(target: cold < 10 s)", file=sys.stderr)
     return 0
 
 

@@ -9,8 +9,9 @@ a slow box; 6,562 of the 6,740 operator resolutions of a cold ``delta-sim fly`` 
 
 What: :func:`install` wraps numba's ``BaseFunction.get_call_type`` with a dictionary from
 (function type, typing context, argument types) to the signature numba returned the first
-time, for the operators in :data:`OPERATORS` when every argument is a number, a boolean, an
-integer literal or an array, and there are no keyword arguments. The resolution is a
+time, for the operators and builtins in :data:`OPERATORS` when every argument is a number,
+a boolean, an integer literal, an array or a tuple of numbers (a multi-dimensional index),
+and there are no keyword arguments. The resolution is a
 deterministic function of exactly that key: numba's types are interned and immutable, a
 function type's templates are part of its identity (registering a new overload makes a new
 function type, which misses the memo), and only successful resolutions are stored (a
@@ -43,10 +44,16 @@ OPERATORS = frozenset({
     operator.lt, operator.le, operator.gt, operator.ge, operator.eq, operator.ne,
     operator.iadd, operator.isub, operator.imul, operator.itruediv,
     operator.getitem, operator.setitem,
+    bool, int, float, abs, min, max,
 })
 
-_SIMPLE = (types.Float, types.Integer, types.Boolean, types.IntegerLiteral, types.BooleanLiteral,
-           types.Array)
+_SCALAR = (types.Float, types.Integer, types.Boolean, types.IntegerLiteral, types.BooleanLiteral)
+_SIMPLE = _SCALAR + (types.Array,)
+
+
+def _simple(t) -> bool:
+    """A number, boolean, integer literal, array, or a tuple of numbers (a 2-D index)."""
+    return isinstance(t, _SIMPLE) or (isinstance(t, types.BaseTuple) and all(isinstance(e, _SCALAR) for e in t))
 
 _original = None
 memo: dict = {}
@@ -61,8 +68,17 @@ def _version_ok() -> bool:
     return (major, minor) in TESTED_NUMBA
 
 
+def _memoisable(fnty, args, kws) -> bool:
+    if kws or not all(_simple(a) for a in args):
+        return False
+    try:
+        return fnty.typing_key in OPERATORS
+    except TypeError:  # an unhashable typing key: not one of ours
+        return False
+
+
 def _get_call_type(self, context, args, kws):
-    if kws or self.typing_key not in OPERATORS or not all(isinstance(a, _SIMPLE) for a in args):
+    if not _memoisable(self, args, kws):
         return _original(self, context, args, kws)
     key = (self, context, tuple(args))
     sig = memo.get(key)

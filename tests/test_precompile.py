@@ -4,7 +4,8 @@ Two fresh processes with empty numba caches fly the same short flight, one compi
 RHS in a forked child (the default) and one in-process (DELTA_SIM_PARALLEL_COMPILE=0).
 Every recorded value must agree bit for bit, the parallel one must have loaded the RHS
 from the child's cache, and the argument types precompile declares must be exactly the
-ones the flight compiles (else the child's work would be wasted, silently)."""
+ones the flight compiles, those of the RHS's callees compiled ahead in the parent included
+(else that work would be wasted, silently)."""
 
 import json
 import os
@@ -33,7 +34,8 @@ _FLY = textwrap.dedent("""
             vehicle_rhs.vehicle_rhs.signatures == [precompile.RHS_ARGS]
             and propagate.propagate.signatures == [precompile.PROPAGATE_ARGS]
             and propagate.flight_computer.signatures == [precompile.FLIGHT_COMPUTER_ARGS]
-            and propagate._record.signatures == [precompile.RECORD_ARGS]),
+            and propagate._record.signatures == [precompile.RECORD_ARGS]
+            and all(d.signatures == [args] for d, args in precompile._late_callees())),
     }))
 """)
 

@@ -16,7 +16,8 @@ parallel and a cold serial start and compares every recorded value bit for bit),
 only moves work between processes. Measured in docs/vehicle.md section 8.
 
 It runs only where it is safe and useful, and otherwise compiles in this process as before:
-numba's JIT enabled; ``os.fork`` available; a single thread in this process (forking a
+numba's JIT enabled; Linux (``os.fork`` of a process that has loaded LLVM is not safe
+everywhere, e.g. macOS); a single thread in this process (forking a
 threaded process can copy locks other threads hold); not inside a worker process of a pool
 (``multiprocessing.parent_process()``); ``DELTA_SIM_PARALLEL_COMPILE`` not set to ``0``.
 """
@@ -56,6 +57,21 @@ PROPAGATE_ARGS = (
     _F8, _I8, _I8, _I8, _a(3), nt.Array(_I8, 1, "C"), _a(2), _a(2), _a(2),
 )
 
+
+
+def _late_callees():
+    """Kernels that :func:`vehicle_rhs` calls near its end, with their argument types:
+    compiled here right after the fork (~0.5 s), they are in the cache by the time the
+    child's typing of the RHS reaches them (it loads them instead of compiling them), which
+    balances the two processes. Latest call first."""
+    from delta_sim.dynamics.kinematics import quat_derivative
+    from delta_sim.slosh.models import slosh_axial
+
+    return ((_rhs.solve6_coupled, (_F8,) * 39), (quat_derivative, (_F8,) * 8),
+            (_rhs.axial_rate, (_I8,) + (_F8,) * 6), (_rhs.affine_coefficients, (_I8,) + (_F8,) * 4),
+            (slosh_axial, (_I8,) + (_F8,) * 8))
+
+
 _child_pid: int | None = None
 _done = False
 #: True once this process has forked a compiling child (for tests and diagnostics)
@@ -78,7 +94,7 @@ def is_cached(dispatcher, args) -> bool | None:
 def _parallel_allowed() -> bool:
     return (os.environ.get("DELTA_SIM_PARALLEL_COMPILE", "1") != "0"
             and not _numba_config.DISABLE_JIT
-            and hasattr(os, "fork")
+            and sys.platform.startswith("linux")  # fork after LLVM and numba are loaded: Linux only
             and threading.active_count() == 1
             and multiprocessing.parent_process() is None)
 
@@ -110,7 +126,9 @@ def start() -> bool:
     _child_pid = pid
     forked = True
     atexit.register(_abandon)
-    # meanwhile, here: the kernels that do not depend on the RHS
+    # meanwhile, here: a share of the RHS's callees, then the kernels that do not need the RHS
+    for dispatcher, args in _late_callees():
+        dispatcher.compile(args)
     _prop.flight_computer.compile(FLIGHT_COMPUTER_ARGS)
     _prop._record.compile(RECORD_ARGS)
     return True
