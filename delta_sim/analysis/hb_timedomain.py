@@ -20,8 +20,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from delta_sim._jit import kernel
 
+from delta_sim._jit import kernel
 from delta_sim.analysis.harmonic import HarmonicSystem
 from delta_sim.slosh import excitation as ex
 from delta_sim.slosh.models import BAUER, BAUER_SPLIT, SPHERICAL

@@ -6,8 +6,9 @@ time is one chain: the slosh, environment and vehicle kernels, then :func:`vehic
 flight computer and recorder (~1.5 s), and whatever the caller does before its first flight
 (``delta-sim fly`` imports python-control, ~1.5 s, and reads the vehicle), do not depend
 on that chain. So, when the cache lacks the flight kernels, :func:`start` forks a child that
-compiles :func:`vehicle_rhs` into the cache while this process compiles the flight computer
-and the recorder and then goes on with its own work; :func:`finish` (called by
+compiles :func:`vehicle_rhs` into the cache while this process compiles the RHS's last few
+callees (the child then finds them cached), the flight computer and the recorder, and then
+goes on with its own work; :func:`finish` (called by
 :meth:`delta_sim.sim.Prepared.run` before the first propagation) waits for the child, and
 numba then loads :func:`vehicle_rhs` from the cache while it compiles :func:`propagate`.
 
@@ -56,7 +57,6 @@ PROPAGATE_ARGS = (
     nt.Array(_I8, 1, "C"), _a(1), _a(2), _a(3), _a(3), _a(3), _a(3), _a(3), _a(3), _a(2), _a(3),
     _F8, _I8, _I8, _I8, _a(3), nt.Array(_I8, 1, "C"), _a(2), _a(2), _a(2),
 )
-
 
 
 def _late_callees():
@@ -114,7 +114,11 @@ def start() -> bool:
         return False
     sys.stdout.flush()
     sys.stderr.flush()
-    pid = os.fork()
+    try:
+        pid = os.fork()
+    except OSError:  # no process to spare: compile here, as without this module
+        _done = True
+        return False
     if pid == 0:  # the child: compile the RHS chain into the cache, then leave at once
         code = 1
         try:

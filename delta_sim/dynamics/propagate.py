@@ -19,8 +19,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from delta_sim._jit import kernel
 
+from delta_sim._jit import kernel
 from delta_sim.dynamics.kinematics import quat_multiply
 from delta_sim.dynamics.state_layout import (
     D_CMD_PITCH, D_CMD_ROLL, D_CMD_YAW, D_ERR_PITCH, D_ERR_ROLL, D_ERR_YAW, D_X0, N_AP_IN, N_AP_OUT,

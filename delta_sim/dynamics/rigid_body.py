@@ -53,8 +53,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from delta_sim._jit import kernel
 
+from delta_sim._jit import kernel
 from delta_sim.dynamics.kinematics import (
     quat_derivative,
     quat_from_euler_321,

@@ -59,7 +59,6 @@ from __future__ import annotations
 import math
 
 from delta_sim._jit import kernel
-
 from delta_sim.dynamics.kinematics import quat_derivative, quat_to_dcm
 from delta_sim.dynamics.state_layout import (
     GIMBAL_PITCH, GIMBAL_YAW, POS, QUAT, RATE, ROLL_TORQUE, T_MASS, T_Y, T_YD, T_Z, T_ZD, TANK0,

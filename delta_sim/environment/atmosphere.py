@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from delta_sim._jit import kernel
 
 #: Standard sea-level gravity g0', m/s^2 (per geopotential metre).

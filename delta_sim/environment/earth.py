@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from delta_sim._jit import kernel
 
 #: WGS-84 semi-major axis (equatorial radius), m.

@@ -8,8 +8,8 @@ Python, so that the hot loop never checks.
 from __future__ import annotations
 
 import numpy as np
-from delta_sim._jit import kernel
 
+from delta_sim._jit import kernel
 from delta_sim.errors import InputError
 
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from delta_sim._jit import kernel
 
+from delta_sim._jit import kernel
 from delta_sim.slosh.models import slosh_accel
 
 # Columns of the per-tank parameter table (SI units).

@@ -13,6 +13,7 @@ small angles of attack of a controlled ascent), plus the pitch/yaw damping momen
 from __future__ import annotations
 
 import numpy as np
+
 from delta_sim._jit import kernel
 
 

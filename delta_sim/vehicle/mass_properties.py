@@ -26,8 +26,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from delta_sim._jit import kernel
 
+from delta_sim._jit import kernel
 from delta_sim.slosh.damping import SMOOTH_WALL_COEFF
 from delta_sim.slosh.modal import EPSILON_1
 

@@ -13,6 +13,7 @@ and within one propellant between its tanks in proportion to their loads.
 from __future__ import annotations
 
 import numpy as np
+
 from delta_sim._jit import kernel
 
 #: standard gravity used in the definition of specific impulse, m/s^2
