@@ -136,3 +136,70 @@ def test_cli_tank_bad_input_one_line_exit_2(argv, flag, capsys):
     assert rc == 2
     assert flag in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def _potential_flow_mode_loads(a, h, eps):
+    """Force and moment on the tank per unit modal acceleration of mode ``eps``, by quadrature.
+
+    Linear potential flow in a flat-bottomed cylinder (radius a, depth h, bottom at x = 0):
+    the mode's potential is ``c J1(k r) cos(theta) cosh(k x) / cosh(k h) * d(eta)/dt`` with
+    k = eps / a, J1'(eps) = 0, and c the Fourier-Bessel coefficient of r (so that eta is the
+    displacement of the spring mass relative to the tank). The pressure -rho dPhi/dt acts on
+    the wall (lateral force, moment arm x) and on the bottom (moment from its antisymmetric
+    part). Returned per rho (kg/m^3) and per m/s^2 of eta_ddot: (force, moment about the
+    bottom centre), both by numerical quadrature, independent of the closed forms."""
+    from scipy.integrate import quad
+    from scipy.special import j1
+
+    k = eps / a
+    c = 2.0 * a / ((eps**2 - 1.0) * j1(eps))
+    wall_f = quad(lambda x: math.cosh(k * x) / math.cosh(k * h), 0.0, h, epsabs=0, epsrel=1e-12, limit=200)[0]
+    wall_m = quad(lambda x: x * math.cosh(k * x) / math.cosh(k * h), 0.0, h, epsabs=0, epsrel=1e-12, limit=200)[0]
+    bottom_m = quad(lambda r: r * r * j1(k * r), 0.0, a, epsabs=0, epsrel=1e-12, limit=200)[0] / math.cosh(k * h)
+    # int_0^2pi cos^2 = pi; wall element a dtheta dx, bottom element r dr dtheta, arm y = r cos
+    force = math.pi * a * c * j1(eps) * wall_f
+    moment = math.pi * (a * c * j1(eps) * wall_m + c * bottom_m)
+    return force, moment
+
+
+@pytest.mark.parametrize("h_over_a", [0.05, 0.3, 1.0, 2.0, 5.0])
+def test_slosh_mass_depth_from_the_potential_flow_moment(h_over_a):
+    """Decision record for Eq 4 (docs/models.md): the spring mass m_n at depth l below the
+    surface, with the model's free-surface offset moment m g eta (= m L (eta_dd + u) through
+    the mode's equation), gives the tank the moment m_n (h - l + L_n) per unit eta_dd. Matching
+    the liquid's moment (quadrature above) fixes l = (2a/eps) tanh(eps h / 2a)
+    (moment_matching_depth, = Dodge 2000), not Eq 4's (a/eps) tanh(eps h / a); the two agree
+    in the shallow limit and differ by 2 in the deep one. The force fixes Eq 3's mass."""
+    from delta_sim.slosh.modal import moment_matching_depth
+
+    a = 1.7
+    h = h_over_a * a
+    tm = tank_modes(a, h, 9.80665, liquid_mass_kg=1.0, n_modes=3)
+    rho = 1.0 / (math.pi * a * a * h)
+    for m in tm.modes:
+        force, moment = _potential_flow_mode_loads(a, h, m.epsilon)
+        assert rho * force == pytest.approx(m.mass_kg, rel=1e-10)  # Eq 3 from the wall force
+        depth = h + m.L_m - moment / force  # h - l + L = moment / m
+        assert depth == pytest.approx(moment_matching_depth(a, h, m.epsilon), rel=1e-9, abs=1e-12)
+        assert m.l_moment_m == pytest.approx(depth, rel=1e-9, abs=1e-12)
+    first = tm.modes[0]
+    ratio = first.l_moment_m / first.l_m  # 1 when shallow, 2 when deep
+    if h_over_a <= 0.05:
+        assert ratio == pytest.approx(1.0, abs=0.01)
+    if h_over_a >= 5.0:
+        assert ratio == pytest.approx(2.0, rel=1e-3)  # tanh(eps h / 2a) -> 1 slower
+
+
+def test_fixed_mass_at_the_liquid_centre_is_what_the_potential_flow_moment_requires():
+    """The rigid part of the liquid's moment (uniform acceleration u of the tank: wall
+    -m_L u h/2 and bottom -rho pi a^4 u / 4) equals the model's, fixed mass at m_0 x_0 plus
+    spring masses at (h - l + L) each, exactly when m_0 x_0 + sum m_n (h - l) = m_L h / 2 (our
+    placement, for any l): the difference is sum m_n L_n = m_L a^2 / (4 h), i.e. the Bessel
+    identity sum 1 / (eps^2 (eps^2 - 1)) = 1/8, checked here with 400 roots."""
+    from scipy.special import jnp_zeros
+
+    e = jnp_zeros(1, 400)
+    assert float(np.sum(1.0 / (e**2 * (e**2 - 1.0)))) == pytest.approx(0.125, abs=2e-6)
+    a, h = 1.7, 3.4
+    tm = tank_modes(a, h, 9.80665, liquid_mass_kg=1.0, n_modes=400)
+    assert sum(m.mass_kg * m.L_m for m in tm.modes) == pytest.approx(a * a / (4 * h), rel=1e-5)

@@ -48,10 +48,13 @@ class SloshMode:
     omega_rad_s: float  #: natural circular frequency (Eq 1)
     mass_fraction: float  #: m_n / m_L (Eq 3)
     mass_kg: float  #: m_n; NaN when no liquid mass was given
-    l_m: float  #: depth of the slosh mass below the free surface (Eq 4)
+    l_m: float  #: depth of the slosh mass below the free surface (Eq 4 as printed)
     L_m: float  #: pendulum length (Eq 5)
     pivot_m: float  #: pendulum pivot height above the tank bottom (Eq 6)
     mass_height_m: float  #: slosh-mass height above the tank bottom, h - l_n
+    #: depth below the free surface that reproduces the liquid's moment (potential flow,
+    #: :func:`moment_matching_depth`); differs from Eq 4 (docs/models.md), not yet used by the vehicle
+    l_moment_m: float = float("nan")
 
     @property
     def freq_hz(self) -> float:
@@ -86,6 +89,21 @@ def slosh_frequency(radius_m, fill_height_m, accel_m_s2, epsilon=EPSILON_1):
     """omega_n from Eq 1, vectorised over numpy arrays (no validation: a kernel helper)."""
     a = np.asarray(radius_m, dtype=float)
     return np.sqrt(np.asarray(accel_m_s2) / a * epsilon * np.tanh(epsilon * np.asarray(fill_height_m) / a))
+
+
+def moment_matching_depth(radius_m: float, fill_height_m: float, epsilon: float) -> float:
+    """Depth below the free surface, m, of the spring mass of mode ``epsilon`` that gives the
+    tank the liquid's moment: ``l = (2 a / eps) tanh(eps h / (2 a))``.
+
+    Linear potential flow in a flat-bottomed upright cylinder (the theory behind Eqs 1 and 3):
+    the wall and bottom pressure of the mode, with the free-surface offset ``m g delta`` of the
+    model, match the spring-mass model's moment only for this depth (Dodge 2000 gives the same
+    expression). Eq 4 as printed, ``(a / eps) tanh(eps h / a)``, agrees with it in the shallow
+    limit (both at the bottom) and is half of it in the deep limit. Derivation, evidence and
+    the decision: docs/models.md; tested by quadrature of the pressure field in
+    tests/test_modal.py.
+    """
+    return 2.0 * radius_m / epsilon * math.tanh(0.5 * epsilon * fill_height_m / radius_m)
 
 
 def tank_modes(
@@ -126,6 +144,7 @@ def tank_modes(
         omega = math.sqrt(g / a * e * th)  # Eq 1
         frac = 2.0 * th / (x * (e * e - 1.0))  # Eq 3
         l_n = a / e * th  # Eq 4
+        l_pf = moment_matching_depth(a, h, e)
         L_n = a / (e * th)  # Eq 5 (coth = 1/tanh)
         modes.append(
             SloshMode(
@@ -138,6 +157,7 @@ def tank_modes(
                 L_m=L_n,
                 pivot_m=h - l_n + L_n,  # Eq 6
                 mass_height_m=h - l_n,
+                l_moment_m=l_pf,
             )
         )
     f0 = 1.0 - sum(m.mass_fraction for m in modes)

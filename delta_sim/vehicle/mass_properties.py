@@ -57,7 +57,10 @@ def tank_fill(radius_m, bottom_x_m, density_kg_m3, liquid_kg, mass_scale, sloshi
         ms = min(mass_scale * 2.0 * m * th / (x * _EPS2M1), m)  # Eq 3
     else:
         ms = 0.0
-    hs = h - a / EPSILON_1 * th  # Eq 4: slosh mass rests l_s below the surface
+    # Eq 4 as printed: slosh mass rests l_s below the surface. The liquid's moment asks for
+    # (2a/eps1) tanh(eps1 h / 2a) (docs/models.md, slosh.modal.moment_matching_depth):
+    # switching changes the documented control and study numbers, so it is a change of its own
+    hs = h - a / EPSILON_1 * th
     m0 = m - ms
     # m0 x0 + ms hs = m h / 2 (the liquid's centre of mass stays at mid-height)
     if m0 > 0.0:
