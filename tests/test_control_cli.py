@@ -56,12 +56,15 @@ def test_json_rows_have_the_documented_keys_and_meet_requirements(capsys):
 
 
 def test_zero_slosh_damping_is_reported_as_unstable_near_lift_off(capsys):
-    """Measured on the representative booster: with no slosh damping at all the hybridised
-    LOX/fuel pair has a slightly unstable root at T = 10 s (closed-loop zeta ~ -0.05 %)."""
-    _run([VEHICLE, "--times", "10", "--slosh-damping", "0", "--json", "--no-critical",
+    """Measured on the representative booster: with no slosh damping at all the LOX mode is
+    slightly unstable at lift-off (closed-loop zeta -0.05 % at T = 0 s) and stabilised by the
+    autopilot from ~10 s on (+0.16 % at 20 s)."""
+    _run([VEHICLE, "--times", "0,20", "--slosh-damping", "0", "--json", "--no-critical",
           "--trajectory", "point-mass"])
     doc = json.loads(capsys.readouterr().out)
-    assert any(s["unstable"] for s in doc["rows"][0]["slosh"])
+    lox = [next(s for s in row["slosh"] if s["tank"] == "lox") for row in doc["rows"]]
+    assert lox[0]["unstable"] and lox[0]["damping"] == pytest.approx(-0.0005, abs=0.0002)
+    assert not lox[1]["unstable"] and lox[1]["damping"] > 0.001
 
 
 def test_sensor_lag_costs_phase_margin(capsys):

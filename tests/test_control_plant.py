@@ -93,15 +93,20 @@ def test_thrusting_free_body_slosh_frequency_includes_the_offset_effect(pp):
     (the a_x theta terms of the z and eta equations cancel), the theta and eta equations
     I thdd + m l etadd = a_x m eta, m l thdd + m (1 - m/M) etadd = -k eta give exactly
     w_c^2 = (w^2 + a_x m l / I) / (1 - m/M - m l^2 / I): the offset effect of Eq 7 stiffens a
-    forward slosh mass. A sign error in either a_x coupling changes this number."""
-    m = replace(pp.slosh[0], zeta=0.0)
+    forward slosh mass. A sign error in either a_x coupling changes this number. (The slosh
+    mass is put 5 m forward of the c.m., where the offset effect is large.)"""
+    m = replace(pp.slosh[0], zeta=0.0, x_m=pp.cm_x_m + 5.0)
     p = replace(pp, q_pa=0.0, cmq_per_rad=0.0, slosh=(m,))
     lam = np.linalg.eigvals(rigid_body_pitch_matrices(p)[0])
     l = m.x_m - p.cm_x_m
     I, M, ax = p.inertia_pitch_kg_m2, p.mass_kg, p.axial_accel_m_s2
     wc2 = (m.omega_rad_s**2 + ax * m.mass_kg * l / I) / (1.0 - m.mass_kg / M - m.mass_kg * l * l / I)
     assert np.max(np.abs(lam.imag)) == pytest.approx(math.sqrt(wc2), rel=1e-9)
-    assert np.max(np.abs(lam.real)) < 1e-9  # conservative: no aerodynamics, no damping
+    # conservative (no aerodynamics, no damping): the slosh pair is purely oscillatory and the
+    # rigid-body drift roots are zero (a double root: numerically split by ~sqrt(eps))
+    osc = lam[np.abs(lam.imag) > 1e-6]
+    assert len(osc) == 2 and np.max(np.abs(osc.real)) < 1e-12 * math.sqrt(wc2)
+    assert np.max(np.abs(lam[np.abs(lam.imag) <= 1e-6])) < 1e-7
     assert ax * m.mass_kg * l / I > 1e-3 * m.omega_rad_s**2  # 0.2 % of w^2: visible at 1e-9
 
 

@@ -120,12 +120,13 @@ def test_a_slow_rolloff_fails_the_requirements(pp):
 
 def test_slosh_phase_stabilisation_depends_on_the_rolloff(pp):
     """Measured: the LOX mode's critical damping at T = 30 s changes with the roll-off
-    (0.29 % at 20 rad/s, 0.07 % at 8 rad/s): the loop phase at the slosh frequency decides
-    the sign of the control's contribution to the slosh damping (docs/control.md)."""
+    (0.22 % at 20 rad/s, 0.055 % at 8 rad/s; 0.29 % and 0.073 % with the slosh mass at Eq 4's
+    depth): the loop phase at the slosh frequency decides the sign of the control's
+    contribution to the slosh damping (docs/control.md)."""
     zc20 = critical_slosh_damping(pp, pitch_gains(pp, DesignSpec(rolloff_rad_s=20.0)), DT, "lox")
     zc8 = critical_slosh_damping(pp, pitch_gains(pp, DesignSpec(rolloff_rad_s=8.0)), DT, "lox")
-    assert zc20 == pytest.approx(0.0029, abs=0.0003)
-    assert zc8 == pytest.approx(0.0007, abs=0.0002)
+    assert zc20 == pytest.approx(0.0022, abs=0.0003)
+    assert zc8 == pytest.approx(0.00055, abs=0.00015)
 
 
 def test_analyse_point_row_document(pp):

@@ -37,7 +37,8 @@ def test_eqs_1_to_6_against_direct_evaluation():
         th = math.tanh(e * h / a)
         assert m.omega_rad_s == pytest.approx(math.sqrt(g / a * e * th), rel=1e-14)  # Eq 1
         assert m.mass_fraction == pytest.approx(2 * th / (e * h / a * (e**2 - 1)), rel=1e-14)  # Eq 3
-        assert m.l_m == pytest.approx(a / e * th, rel=1e-14)  # Eq 4
+        assert m.l_eq4_m == pytest.approx(a / e * th, rel=1e-14)  # Eq 4 as printed
+        assert m.l_m == pytest.approx(2 * a / e * math.tanh(e * h / (2 * a)), rel=1e-14)  # replaces it
         assert m.L_m == pytest.approx(a / e / th, rel=1e-14)  # Eq 5
         assert m.pivot_m == pytest.approx(h - m.l_m + m.L_m, rel=1e-14)  # Eq 6
         # Consistency of Eqs 1 and 5: a pendulum of length L in g has omega^2 = g / L.
@@ -181,9 +182,9 @@ def test_slosh_mass_depth_from_the_potential_flow_moment(h_over_a):
         assert rho * force == pytest.approx(m.mass_kg, rel=1e-10)  # Eq 3 from the wall force
         depth = h + m.L_m - moment / force  # h - l + L = moment / m
         assert depth == pytest.approx(moment_matching_depth(a, h, m.epsilon), rel=1e-9, abs=1e-12)
-        assert m.l_moment_m == pytest.approx(depth, rel=1e-9, abs=1e-12)
+        assert m.l_m == pytest.approx(depth, rel=1e-9, abs=1e-12)
     first = tm.modes[0]
-    ratio = first.l_moment_m / first.l_m  # 1 when shallow, 2 when deep
+    ratio = first.l_m / first.l_eq4_m  # 1 when shallow, 2 when deep
     if h_over_a <= 0.05:
         assert ratio == pytest.approx(1.0, abs=0.01)
     if h_over_a >= 5.0:

@@ -78,7 +78,7 @@ def compute(args) -> dict:
                 "L_m": m.L_m,
                 "pivot_m": m.pivot_m,
                 "mass_height_m": m.mass_height_m,
-                "l_moment_m": m.l_moment_m,
+                "l_eq4_m": m.l_eq4_m,
             }
             for m in tm.modes
         ],
@@ -99,13 +99,13 @@ def run(args) -> int:
     print(f"tank: a = {doc['radius_m']:g} m, h = {doc['fill_height_m']:g} m, "
           f"g = {doc['accel_m_s2']:g} m/s^2, C_s = {doc['c_s']:.5f}")
     print(f"{'n':>2} {'epsilon':>9} {'omega rad/s':>12} {'f Hz':>9} {'m_n/m_L':>9} "
-          f"{'l_n m':>9} {'L_n m':>9} {'pivot m':>9} {'l_mom m':>9}")
+          f"{'l_n m':>9} {'L_n m':>9} {'pivot m':>9} {'l_eq4 m':>9}")
     for m in doc["modes"]:
         print(f"{m['n']:>2} {m['epsilon']:>9.5f} {m['omega_rad_s']:>12.5f} {m['freq_hz']:>9.5f} "
               f"{m['mass_fraction']:>9.5f} {m['l_m']:>9.5f} {m['L_m']:>9.5f} {m['pivot_m']:>9.5f} "
-              f"{m['l_moment_m']:>9.5f}")
-    print("l_n: Eq 4 as printed (used by the vehicle); l_mom: the depth that reproduces the liquid's "
-          "moment (potential flow, docs/models.md)")
+              f"{m['l_eq4_m']:>9.5f}")
+    print("l_n: slosh-mass depth below the surface that reproduces the liquid's moment (potential "
+          "flow); l_eq4: the paper's Eq 4 as printed, for reference (docs/models.md)")
     print(f"fixed mass fraction {doc['fixed_mass_fraction']:.5f} at "
           f"{doc['fixed_mass_height_m']:.5f} m above the bottom")
     print(f"smooth-wall damping (Eqs 28-29, nu = {doc['viscosity_m2_s']:g} m^2/s): "

@@ -59,7 +59,7 @@ class SloshModePoint:
     mass_kg: float  #: sloshing mass m_1 (Eq 3)
     omega_rad_s: float  #: open-loop natural frequency (Eq 1)
     zeta: float  #: damping ratio seen by a planar wave (zeta_r of the vehicle file)
-    x_m: float  #: station of the slosh mass, m forward of the aft plane (Eq 4: h - l_1)
+    x_m: float  #: station of the slosh mass, m forward of the aft plane (h - l_1, docs/models.md)
 
     @property
     def freq_hz(self) -> float:

@@ -8,8 +8,11 @@ have the mechanical-analog parameters below. Lengths are metres, masses kilogram
 Conventions (documented in docs/models.md):
 
 * heights are measured upward from the tank bottom along the body x axis (the thrust axis);
-* ``l_m`` (Eq 4) is the depth of the slosh mass below the undisturbed free surface, so the
-  mass sits at ``mass_height_m = h - l``;
+* ``l_m`` is the depth of the slosh mass below the undisturbed free surface, so the mass
+  sits at ``mass_height_m = h - l``: the depth that gives the tank the liquid's moment,
+  ``(2a/eps) tanh(eps h / 2a)`` (:func:`moment_matching_depth`), which replaces Eq 4 as
+  printed, ``(a/eps) tanh(eps h / a)`` (wrong by up to 2x; derivation in docs/models.md;
+  still reported as ``l_eq4_m``);
 * ``L_m`` (Eq 5) is the pendulum length, ``pivot_m`` (Eq 6) the pivot height above the
   bottom, ``l_p = h - l + L``;
 * the fixed (non-sloshing) mass ``m_0 = m_L - sum(m_n)`` is placed at the height that keeps
@@ -48,13 +51,12 @@ class SloshMode:
     omega_rad_s: float  #: natural circular frequency (Eq 1)
     mass_fraction: float  #: m_n / m_L (Eq 3)
     mass_kg: float  #: m_n; NaN when no liquid mass was given
-    l_m: float  #: depth of the slosh mass below the free surface (Eq 4 as printed)
+    l_m: float  #: depth of the slosh mass below the free surface (:func:`moment_matching_depth`)
     L_m: float  #: pendulum length (Eq 5)
-    pivot_m: float  #: pendulum pivot height above the tank bottom (Eq 6)
+    pivot_m: float  #: pendulum pivot height above the tank bottom (Eq 6 with l_m)
     mass_height_m: float  #: slosh-mass height above the tank bottom, h - l_n
-    #: depth below the free surface that reproduces the liquid's moment (potential flow,
-    #: :func:`moment_matching_depth`); differs from Eq 4 (docs/models.md), not yet used by the vehicle
-    l_moment_m: float = float("nan")
+    #: Eq 4 as printed, (a/eps) tanh(eps h / a): for reference only (docs/models.md)
+    l_eq4_m: float = float("nan")
 
     @property
     def freq_hz(self) -> float:
@@ -143,8 +145,7 @@ def tank_modes(
         th = math.tanh(x)
         omega = math.sqrt(g / a * e * th)  # Eq 1
         frac = 2.0 * th / (x * (e * e - 1.0))  # Eq 3
-        l_n = a / e * th  # Eq 4
-        l_pf = moment_matching_depth(a, h, e)
+        l_n = moment_matching_depth(a, h, e)  # replaces Eq 4 (docs/models.md)
         L_n = a / (e * th)  # Eq 5 (coth = 1/tanh)
         modes.append(
             SloshMode(
@@ -157,7 +158,7 @@ def tank_modes(
                 L_m=L_n,
                 pivot_m=h - l_n + L_n,  # Eq 6
                 mass_height_m=h - l_n,
-                l_moment_m=l_pf,
+                l_eq4_m=a / e * th,
             )
         )
     f0 = 1.0 - sum(m.mass_fraction for m in modes)

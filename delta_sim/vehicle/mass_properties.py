@@ -2,11 +2,14 @@
 
 Each tank is an upright flat-bottomed cylinder on the body axis. From the liquid mass m_L
 the fill height is ``h = m_L / (rho pi a^2)``; the first antisymmetric mode then has
-(paper Eqs 1, 3, 4, with Eq 28-29 for a smooth wall)::
+(paper Eqs 1 and 3, with Eq 28-29 for a smooth wall)::
 
     omega^2 = (gbar / a) eps1 tanh(eps1 h / a)                      (Eq 1)
     m_s     = 2 m_L tanh(eps1 h / a) / ((eps1 h / a)(eps1^2 - 1))   (Eq 3)
-    l_s     = (a / eps1) tanh(eps1 h / a)                            (Eq 4)
+    l_s     = (2 a / eps1) tanh(eps1 h / (2 a))                      (replaces Eq 4)
+
+(l_s from the liquid's moment in potential flow; Eq 4 as printed is wrong by up to 2x:
+docs/models.md)
 
 and the slosh mass rests at ``h - l_s`` above the bottom. ``frequency_scale`` multiplies
 omega and ``mass_scale`` multiplies m_s (Monte Carlo dispersions, m_s capped at m_L). The
@@ -57,10 +60,9 @@ def tank_fill(radius_m, bottom_x_m, density_kg_m3, liquid_kg, mass_scale, sloshi
         ms = min(mass_scale * 2.0 * m * th / (x * _EPS2M1), m)  # Eq 3
     else:
         ms = 0.0
-    # Eq 4 as printed: slosh mass rests l_s below the surface. The liquid's moment asks for
-    # (2a/eps1) tanh(eps1 h / 2a) (docs/models.md, slosh.modal.moment_matching_depth):
-    # switching changes the documented control and study numbers, so it is a change of its own
-    hs = h - a / EPSILON_1 * th
+    # the slosh mass rests l_s = (2a/eps1) tanh(eps1 h / 2a) below the surface (the depth
+    # that reproduces the liquid's moment; slosh.modal.moment_matching_depth, docs/models.md)
+    hs = h - 2.0 * a / EPSILON_1 * math.tanh(0.5 * x)
     m0 = m - ms
     # m0 x0 + ms hs = m h / 2 (the liquid's centre of mass stays at mid-height)
     if m0 > 0.0:
