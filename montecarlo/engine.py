@@ -51,6 +51,11 @@ def run_campaign(
     """
     if workers < 1:
         raise InputError("--workers", f"must be a positive integer, got {workers}")
+    if backend is None and executor == "process" and workers > 1:
+        # a cold cache: compile once here (on both cores) rather than in every worker
+        from delta_sim.dynamics import precompile
+
+        precompile.compile_flight()
     pool = open_executor(executor, workers, scheduler)  # a bad scheduler fails before writing
     try:
         return _run(campaign, out_dir, pool, resume, backend, progress, abort_after_chunks)

@@ -56,3 +56,19 @@ def test_cold_parallel_start_compiles_the_same_flight(tmp_path):
     # the same cache, now warm: nothing is forked and the flight is the same
     warm = _fly(tmp_path / "par")
     assert not warm["forked"] and warm["hash"] == par["hash"]
+
+
+def test_compile_flight_fills_the_cache_for_worker_processes(tmp_path):
+    """What a campaign's parent does before starting its process pool: afterwards the cache
+    holds propagate (so every worker loads it), and a second call finds it warm."""
+    code = textwrap.dedent("""
+        import json
+        from delta_sim.dynamics import precompile, propagate
+        first = precompile.compile_flight()
+        print(json.dumps({"first": first, "cached": precompile.is_cached(propagate.propagate, precompile.PROPAGATE_ARGS),
+                          "second": precompile.compile_flight(), "forked": precompile.forked}))
+    """)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "c"))
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=ROOT, check=True, capture_output=True, text=True)
+    doc = json.loads(out.stdout.strip().splitlines()[-1])
+    assert doc == {"first": True, "cached": True, "second": False, "forked": True}

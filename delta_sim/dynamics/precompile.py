@@ -157,6 +157,17 @@ def ensure() -> None:
         finish()
 
 
+def compile_flight() -> bool:
+    """Compile every flight kernel into the cache now, on both cores when it is cold (True
+    when it was cold). For a parent about to start worker processes that share the cache
+    (a campaign's process pool): they then load the kernels instead of each compiling them."""
+    if is_cached(_prop.propagate, PROPAGATE_ARGS) is not False:
+        return False
+    ensure()
+    _prop.propagate.compile(PROPAGATE_ARGS)
+    return True
+
+
 def _abandon() -> None:
     """At exit before :func:`finish`: stop the child (numba writes cache files atomically)."""
     global _child_pid
