@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
 
 import pandas as pd
@@ -55,6 +56,8 @@ def run_campaign(
         # a cold cache: compile once here (on both cores) rather than in every worker
         from delta_sim.dynamics import precompile
 
+        if progress and precompile.cold():
+            print("compiling the flight kernels (first run; cached for later runs) ...", file=sys.stderr)
         precompile.compile_flight()
     pool = open_executor(executor, workers, scheduler)  # a bad scheduler fails before writing
     try:

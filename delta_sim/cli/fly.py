@@ -56,6 +56,9 @@ def run(args) -> int:
 
     # on a cold cache: the RHS compiles in a second process while this one imports,
     # reads the vehicle and designs the autopilot (delta_sim.dynamics.precompile)
+    if not args.json and sys.stderr.isatty() and precompile.cold():
+        print("delta-sim fly: compiling the flight kernels (first run; cached for later runs) ...",
+              file=sys.stderr)
     precompile.start()
     from delta_sim.sim import simulate
     from delta_sim.vehicle import load_vehicle

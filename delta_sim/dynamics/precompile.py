@@ -91,6 +91,11 @@ def is_cached(dispatcher, args) -> bool | None:
         return None
 
 
+def cold() -> bool:
+    """True when the cache lacks the compiled flight (a first run will compile for seconds)."""
+    return is_cached(_prop.propagate, PROPAGATE_ARGS) is False
+
+
 def _parallel_allowed() -> bool:
     return (os.environ.get("DELTA_SIM_PARALLEL_COMPILE", "1") != "0"
             and not _numba_config.DISABLE_JIT
