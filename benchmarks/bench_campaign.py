@@ -312,7 +312,7 @@ def main() -> None:
                     st[k] = st.get(k, 0.0) + v
             st["chunks_s"] = sum(ch["total_s"] for ch in m["chunks"].values())
             stages.append(st)
-        assert len(s.runs) == n_flights
+            assert len(s.runs) == n_flights  # read while the directory exists
 
     t_single = statistics.median(single)
     t_only = statistics.median(only)

@@ -140,3 +140,43 @@ def test_affine_coefficients_equal_probing_the_kernels(name):
         xp = slosh_axial(model, y + yd * e, z + zd * e, yd, zd, 0.0, 0.0, om, gb)[0]
         xm = slosh_axial(model, y - yd * e, z - zd * e, yd, zd, 0.0, 0.0, om, gb)[0]
         assert axial_rate(model, y, z, yd, zd, om, gb) == pytest.approx((xp - xm) / (2 * e), rel=1e-6, abs=1e-12)
+
+
+def test_burnout_memo_follows_every_input_it_reads():
+    """burnout_time is memoised on the values it reads: a vehicle with another thrust, residual
+    or throttle point gets its own solve, never a stale one (the memo serves a campaign's two
+    asks per vehicle)."""
+    import copy
+
+    import yaml
+
+    from delta_sim.vehicle import Vehicle
+    from delta_sim.vehicle.propulsion import _solve_burnout
+
+    raw = yaml.safe_load(BOOSTER.read_text())
+    t0 = burnout_time(Vehicle.from_mapping(raw).model)
+    assert t0 == _solve_burnout(Vehicle.from_mapping(raw).model)
+    edits = [lambda r: r["engines"].update(thrust_vac_n=float(r["engines"]["thrust_vac_n"]) * 1.01),
+             lambda r: next(iter(r["tanks"].values())).update(residual_kg=2500.0),
+             lambda r: r["engines"]["throttle"][-1].update(throttle=0.6)]
+    for edit in edits:
+        r = copy.deepcopy(raw)
+        edit(r)
+        m = Vehicle.from_mapping(r).model
+        assert burnout_time(m) == _solve_burnout(m) != t0
+
+
+def test_pd_schedule_points_are_the_rigid_parameters_of_their_times():
+    """The schedule's gains come from the rigid body at each point's time (NominalBurn holds the
+    burn's invariants once per model): the pitch gain at every point equals the one built from
+    rigid_parameters_at, bit for bit."""
+    from delta_sim.vehicle.arrays import pd_schedule, rigid_parameters_at
+
+    m = load_vehicle(BOOSTER).model
+    pd = m.autopilot.pd
+    pts = pd_schedule(m)
+    assert len(pts) > 20
+    for p in pts[::7]:
+        rp = rigid_parameters_at(m, p["time_s"])
+        g = rp["iyy_kg_m2"] / (rp["thrust_vac_n"] * rp["control_arm_m"])
+        assert p["d"][0, 1] == -(g * pd.bandwidth_rad_s * pd.bandwidth_rad_s)

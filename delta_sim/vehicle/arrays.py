@@ -45,7 +45,7 @@ from delta_sim.vehicle.aero import aero_table
 from delta_sim.vehicle.loader import Vehicle
 from delta_sim.vehicle.mass_properties import combine_lumps, smooth_wall_coefficient, rigid_body_py, tank_fill_py
 from delta_sim.vehicle.propulsion import G0, burnout_time, flow_fractions, throttle_integral, throttle_table
-from delta_sim.vehicle.tank_tables import barrel_fill_range, fill_of, flight_table, shape_of
+from delta_sim.vehicle.tank_tables import barrel_fill_range, fill_of, flight_table, shape_of, tank_table
 
 #: attitude error that ends a controlled flight (loss of control), rad
 ATT_ERR_MAX_RAD = math.radians(45.0)
@@ -108,6 +108,43 @@ def rigid_cg_station(model, masses: dict, sloshing: bool) -> float:
     return rigid_body_py(ms, xs, ixx, iyy, fills)[1]
 
 
+class NominalBurn:
+    """The nominal burn of one vehicle model: what its rigid-body parameters along the burn
+    need that does not change with time (the structure's lump and yaw inertia, the throttle
+    table, the full mass flow and each tank's share and flight table), computed once;
+    :func:`pd_schedule` evaluates ~30 points of a burn (a campaign builds one schedule per
+    draw: rebuilding these per point cost ~6 ms of a ~60 ms flight). The arithmetic per point
+    is the same as before, so the values are the same to the bit."""
+
+    def __init__(self, model):
+        self.model = model
+        self.struct = structure_lump(model)
+        self.izz_s = structure_inertia(model)[2]
+        self.throttle = throttle_table(model)
+        self.mdot_full = model.engines.thrust_vac_n / (model.engines.isp_vac_s * G0)
+        self.shares = flow_fractions(model)
+        self.tables = {n: tank_table(t) for n, t in model.tanks.items()}
+
+    def tank_masses(self, t_s: float) -> dict[str, float]:
+        """Liquid in each tank at flight time t along the nominal burn, kg."""
+        used = self.mdot_full * throttle_integral(self.throttle, float(t_s))
+        return {n: t.load_kg - self.shares[n] * used for n, t in self.model.tanks.items()}
+
+    def rigid_parameters(self, t_s: float) -> dict:
+        """:func:`rigid_parameters_at` at time t."""
+        model = self.model
+        m_s, x_s, ixx_s, iyy_s = self.struct
+        fills = [fill_of(t, m, sloshing=False, table=self.tables[n])
+                 for (n, t), m in zip(model.tanks.items(), self.tank_masses(t_s).values())]
+        m, x, ixx, iyy = rigid_body_py(m_s, x_s, ixx_s, iyy_s, fills)
+        # yaw: the same lateral parallel-axis terms on the structure's own yaw inertia (as the RHS)
+        izz = rigid_body_py(m_s, x_s, ixx_s, self.izz_s, fills)[3]
+        k = float(np.interp(t_s, self.throttle[:, 0], self.throttle[:, 1]))
+        return {"mass_kg": m, "cg_x_m": x, "ixx_kg_m2": ixx, "iyy_kg_m2": iyy, "izz_kg_m2": izz,
+                "thrust_vac_n": k * model.engines.thrust_vac_n,
+                "control_arm_m": x - model.engines.gimbal_x_m}
+
+
 def nominal_tank_masses(model, t_s: float) -> dict[str, float]:
     """Liquid in each tank at flight time t along the nominal burn (throttle schedule), kg."""
     mdot_full = model.engines.thrust_vac_n / (model.engines.isp_vac_s * G0)
@@ -118,16 +155,7 @@ def nominal_tank_masses(model, t_s: float) -> dict[str, float]:
 
 def rigid_parameters_at(model, t_s: float) -> dict:
     """Whole-vehicle rigid-body parameters (all liquid frozen) at time t of the nominal burn."""
-    m_s, x_s, ixx_s, iyy_s = structure_lump(model)
-    fills = [fill_of(t, m, sloshing=False)
-             for (n, t), m in zip(model.tanks.items(), nominal_tank_masses(model, t_s).values())]
-    m, x, ixx, iyy = rigid_body_py(m_s, x_s, ixx_s, iyy_s, fills)
-    # yaw: the same lateral parallel-axis terms on the structure's own yaw inertia (as the RHS)
-    izz = rigid_body_py(m_s, x_s, ixx_s, structure_inertia(model)[2], fills)[3]
-    k = float(np.interp(t_s, throttle_table(model)[:, 0], throttle_table(model)[:, 1]))
-    return {"mass_kg": m, "cg_x_m": x, "ixx_kg_m2": ixx, "iyy_kg_m2": iyy, "izz_kg_m2": izz,
-            "thrust_vac_n": k * model.engines.thrust_vac_n,
-            "control_arm_m": x - model.engines.gimbal_x_m}
+    return NominalBurn(model).rigid_parameters(t_s)
 
 
 def pd_schedule(model) -> list[dict]:
@@ -142,9 +170,10 @@ def pd_schedule(model) -> list[dict]:
     pd = model.autopilot.pd
     t_bo = burnout_time(model)
     times = np.arange(0.0, t_bo, pd.schedule_step_s)
+    burn = NominalBurn(model)
     out = []
     for t in times:
-        rp = rigid_parameters_at(model, float(t))
+        rp = burn.rigid_parameters(float(t))
         g = rp["iyy_kg_m2"] / (rp["thrust_vac_n"] * rp["control_arm_m"])
         gy = rp["izz_kg_m2"] / (rp["thrust_vac_n"] * rp["control_arm_m"])  # yaw: = g when axisymmetric
         wn, z = pd.bandwidth_rad_s, pd.damping_ratio

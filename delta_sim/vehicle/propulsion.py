@@ -102,12 +102,30 @@ def flow_fractions(model) -> dict[str, float]:
     return out
 
 
+#: burnout times already solved, by everything :func:`burnout_time` reads (a batch asks twice
+#: per vehicle: its autopilot schedule and its end time; each solve is ~50 throttle integrals)
+_BURNOUT_MEMO: dict = {}
+
+
 def burnout_time(model) -> float:
     """First-stage burnout: the first time a tank reaches its residual, s.
 
     Solves ``integral_0^t mdot dt = (load - residual) / share`` for each tank on the exact
-    piecewise-linear throttle integral (bisection to 1e-9 s).
+    piecewise-linear throttle integral (bisection to 1e-9 s). Memoised on the inputs it reads
+    (thrust, Isp, throttle schedule, mixture ratio, each tank's propellant, load and residual).
     """
+    e = model.engines
+    key = (e.thrust_vac_n, e.isp_vac_s, e.mixture_ratio, tuple((p.time_s, p.throttle) for p in e.throttle),
+           tuple((n, t.propellant, t.load_kg, t.residual_kg) for n, t in model.tanks.items()))
+    t_bo = _BURNOUT_MEMO.get(key)
+    if t_bo is None:
+        if len(_BURNOUT_MEMO) > 4096:  # a long campaign's draws: bounded
+            _BURNOUT_MEMO.clear()
+        t_bo = _BURNOUT_MEMO[key] = _solve_burnout(model)
+    return t_bo
+
+
+def _solve_burnout(model) -> float:
     table = throttle_table(model)
     mdot_full = model.engines.thrust_vac_n / (model.engines.isp_vac_s * G0)
     fr = flow_fractions(model)

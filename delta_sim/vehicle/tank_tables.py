@@ -265,22 +265,30 @@ def barrel_fill_range(shape: TankShape) -> tuple[float, float]:
     return shape.barrel_start_m, shape.barrel_end_m
 
 
-def fill_of(tank, liquid_kg: float, mass_scale: float = 1.0, sloshing: bool = True) -> dict:
+def tank_table(tank) -> np.ndarray | None:
+    """The flight table of a vehicle-file tank (:func:`flight_table`), or None for the flat
+    cylinder (closed forms)."""
+    shp = shape_of(tank)
+    return None if shp is None else flight_table(shp)
+
+
+def fill_of(tank, liquid_kg: float, mass_scale: float = 1.0, sloshing: bool = True, *, table=False) -> dict:
     """The fill and mode-1 analog of a vehicle-file tank, as the flight computes it (the
     compiled kernels: :func:`~delta_sim.vehicle.mass_properties.tank_fill` for a flat cylinder,
     :func:`~delta_sim.vehicle.mass_properties.tank_fill_shaped` with the table otherwise).
 
     A dict with the keys of :func:`~delta_sim.vehicle.mass_properties.tank_fill_py` plus
     ``pendulum_length_m`` (None for the flat cylinder, whose frequency is Eq 1),
-    ``surface_radius_m`` and ``damping_factor`` (1 for the flat cylinder)."""
+    ``surface_radius_m`` and ``damping_factor`` (1 for the flat cylinder). ``table``: the
+    tank's :func:`tank_table`, when the caller evaluates many fills of one tank (it is built
+    here otherwise: a copy and a scaling of the memoised unit table per call)."""
     from delta_sim.vehicle.mass_properties import tank_fill_py, tank_fill_shaped
 
-    shp = shape_of(tank)
-    if shp is None:
+    t = tank_table(tank) if table is False else table
+    if t is None:
         d = tank_fill_py(tank.radius_m, tank.bottom_x_m, tank.density_kg_m3, liquid_kg, mass_scale, sloshing)
         d.update(pendulum_length_m=None, surface_radius_m=float(tank.radius_m), damping_factor=1.0)
         return d
-    t = flight_table(shp)
     h, ms, xs, m0, x0, i0, ln, sr, df = tank_fill_shaped(t, t.shape[0], float(tank.bottom_x_m),
                                                        float(tank.density_kg_m3), float(liquid_kg),
                                                        float(mass_scale), bool(sloshing))
