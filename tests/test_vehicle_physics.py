@@ -56,7 +56,7 @@ def test_tank_fill_matches_eqs_3_4_of_slosh_modal(h_over_a):
 @pytest.mark.parametrize("nu, a, g", [(1.7e-7, 1.83, 13.8), (1.0e-6, 0.0760, 9.81), (2.2e-6, 1.83, 45.0)])
 def test_smooth_wall_damping_eqs_28_29(nu, a, g):
     assert smooth_wall_zeta(nu, a, g) == pytest.approx(smooth_wall_damping(nu, a, g), rel=1e-13)
-    fast = smooth_wall_zeta_fast(2.0 * math.pi / smooth_wall_coefficient(nu, a), math.sqrt(math.sqrt(g)))
+    fast = smooth_wall_zeta_fast(2.0 * math.pi / smooth_wall_coefficient(nu, a), math.sqrt(g))
     assert fast == pytest.approx(smooth_wall_damping(nu, a, g), rel=1e-13)
 
 

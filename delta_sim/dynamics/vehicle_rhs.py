@@ -42,9 +42,8 @@ checked against probing the kernels with unit inputs), so
 
     m_r a_b = F_ext + sum F_k,      I wd = M_ext - w x I w + sum rho_k x F_k
 
-gives a 6 x 6 linear system in (a_b, wd), solved by straight-line Gaussian elimination
-without pivoting (:func:`solve6_coupled`, which skips the structurally zero a10, a20, a30)
-in every RHS evaluation. No lag, no iteration; the residual is round-off
+gives a 6 x 6 linear system in (a_b, wd), solved by its 3 x 3 blocks (:func:`solve6_coupled`,
+which skips the structurally zero a10, a20, a30) in every RHS evaluation. No lag, no iteration; the residual is round-off
 (tests/test_coupling_conservation.py). For the linear models ``S = diag(1, 0, 0)``: the
 lateral tank force ``m (w^2 delta + 2 zeta w delta_dot)`` does not depend on the body's
 acceleration, and the slosh mass is carried rigidly along x.
@@ -218,6 +217,7 @@ def axial_rate(model, y, z, yd, zd, omega, gbar):
 _E2 = WGS84_F * (2.0 - WGS84_F)
 _B = WGS84_A * (1.0 - WGS84_F)
 _EP2 = _E2 / (1.0 - _E2)
+_OMF2 = (1.0 - WGS84_F) * (1.0 - WGS84_F)
 
 
 @kernel
@@ -229,18 +229,27 @@ def geodetic_fast(x, y, z):
     :func:`delta_sim.environment.earth.ecef_to_geodetic` iterates four times). One pass is
     enough for flight: against the iterated reference the height differs by < 1 mm from
     -1 km to 1000 km at all latitudes (tests/test_flight_physics.py); it costs four square
-    roots instead of ~20 transcendental calls (the hot loop's largest single cost).
+    roots instead of ~20 transcendental calls (the hot loop's largest single cost). Written
+    for a short chain of dependent operations (docs/vehicle.md section 8): ``sin beta`` and
+    ``cos beta`` as ``z / q`` and ``(1 - f) p / q`` with ``q = |((1 - f) p, z)|`` (no
+    ``tan beta`` first), and the last square root ``sqrt(1 - e^2 sin^2 lat) =
+    sqrt(rr^2 - e^2 num^2) / rr`` taken beside ``rr`` rather than after ``sin lat``.
     """
-    p = math.sqrt(x * x + y * y)
-    tb = z / ((1.0 - WGS84_F) * p)
-    cb = 1.0 / math.sqrt(1.0 + tb * tb)
-    sb = tb * cb
+    p2 = x * x + y * y
+    p = math.sqrt(p2)
+    q = math.sqrt(_OMF2 * p2 + z * z)  # |((1 - f) p, z)|: cos and sin of beta without tan
+    iq = 1.0 / q
+    sb = z * iq
+    cb = (1.0 - WGS84_F) * p * iq
     num = z + _EP2 * _B * sb * sb * sb
     den = p - _E2 * WGS84_A * cb * cb * cb
-    rr = math.sqrt(num * num + den * den)
-    sl = num / rr
-    cl = den / rr
-    alt = p * cl + z * sl - WGS84_A * math.sqrt(1.0 - _E2 * sl * sl)
+    rr2 = num * num + den * den
+    irr = 1.0 / math.sqrt(rr2)
+    sl = num * irr
+    cl = den * irr
+    # h = p cos + z sin - a sqrt(1 - e^2 sin^2), with sqrt(1 - e^2 sin^2) = sqrt(rr^2 - e^2 num^2) / rr:
+    # the two square roots in parallel
+    alt = (p * den + z * num - WGS84_A * math.sqrt(rr2 - _E2 * num * num)) * irr
     return sl, cl, alt
 
 
@@ -250,16 +259,22 @@ def solve6_coupled(A, b):
 
     ``A`` is the Eq 21 mass matrix of :func:`vehicle_rhs`, whose entries a10, a20 and a30
     are structurally zero (the first column of ``S_k`` is e_x and ``(K S)_00 = 0``): they
-    are not passed, and the first elimination step touches rows 4 and 5 only. This is
-    Gaussian elimination without pivoting as straight-line code, the same operations in the
-    same order as the dense elimination (with ``a10 = a20 = a30 = 0`` the skipped updates
-    are ``a - 0 * x = a``, so the result is bit-identical). The matrix is the rigid body's
-    mass matrix diag(m_r, m_r, m_r) (+) I (the rigid inertia tensor: I_xx, I_yy, I_zz and the products,
-    positive definite by validation) plus slosh terms of order
-    m_s, m_s |rho| and m_s |rho|^2 that are small against the diagonal they are added to
-    (m_s << m_r; the slosh particles' inertia about the c.m. is a fraction of I), so the
-    pivots stay near the diagonal and elimination is stable without row exchanges (the
-    residual is checked in the tests).
+    are not passed. In 3 x 3 blocks ``A = [[A11, A12], [A21, A22]]`` (translation,
+    rotation), by the Schur complement of A11::
+
+        A11^-1 : 1 / a00 and the 2 x 2 inverse of rows/columns 1-2 (A11 is block triangular)
+        Y = A11^-1 A12,  c = A11^-1 b1,  S = A22 - A21 Y,  x2 = adj(S) (b2 - A21 c) / det(S),
+        x1 = c - Y x2
+
+    Three divisions, two of them independent, where Gaussian elimination had six in a row on
+    the RHS's chain of dependent operations (docs/vehicle.md section 8: -4.6 % of a flight's
+    time; the results agree with the elimination's to round-off). The matrix is the rigid
+    body's mass matrix diag(m_r, m_r, m_r) (+) I (the rigid inertia tensor: I_xx, I_yy, I_zz
+    and the products, positive definite by validation) plus slosh terms of order m_s,
+    m_s |rho| and m_s |rho|^2 that are small against the diagonal they are added to (m_s <<
+    m_r; the slosh particles' inertia about the c.m. is a fraction of I): A11 and S stay
+    near diagonal and well conditioned, and the residual of the solve is round-off
+    (tests/test_coupling_conservation.py).
 
     ``A``: the 33 entries (a00, a01, a02, a03, a04, a05, a11, ..., a15, a21, ..., a25, a31, ...,
     a35, a40, ..., a45, a50, ..., a55) as one tuple, ``b`` the 6; two tuple arguments, so that
@@ -269,82 +284,56 @@ def solve6_coupled(A, b):
     (a00, a01, a02, a03, a04, a05, a11, a12, a13, a14, a15, a21, a22, a23, a24, a25, a31, a32, a33,
      a34, a35, a40, a41, a42, a43, a44, a45, a50, a51, a52, a53, a54, a55) = A
     b0, b1, b2, b3, b4, b5 = b
+    # A11^-1 (block triangular: 1 / a00 and the 2 x 2 inverse of rows/cols 1-2, in parallel)
     inv0 = 1.0 / a00
-    f40 = a40 * inv0
-    a41_0 = a41 - f40 * a01
-    a42_0 = a42 - f40 * a02
-    a43_0 = a43 - f40 * a03
-    a44_0 = a44 - f40 * a04
-    a45_0 = a45 - f40 * a05
-    b4_0 = b4 - f40 * b0
-    f50 = a50 * inv0
-    a51_0 = a51 - f50 * a01
-    a52_0 = a52 - f50 * a02
-    a53_0 = a53 - f50 * a03
-    a54_0 = a54 - f50 * a04
-    a55_0 = a55 - f50 * a05
-    b5_0 = b5 - f50 * b0
-    inv1 = 1.0 / a11
-    f21 = a21 * inv1
-    a22_1 = a22 - f21 * a12
-    a23_1 = a23 - f21 * a13
-    a24_1 = a24 - f21 * a14
-    a25_1 = a25 - f21 * a15
-    b2_1 = b2 - f21 * b1
-    f31 = a31 * inv1
-    a32_1 = a32 - f31 * a12
-    a33_1 = a33 - f31 * a13
-    a34_1 = a34 - f31 * a14
-    a35_1 = a35 - f31 * a15
-    b3_1 = b3 - f31 * b1
-    f41 = a41_0 * inv1
-    a42_1 = a42_0 - f41 * a12
-    a43_1 = a43_0 - f41 * a13
-    a44_1 = a44_0 - f41 * a14
-    a45_1 = a45_0 - f41 * a15
-    b4_1 = b4_0 - f41 * b1
-    f51 = a51_0 * inv1
-    a52_1 = a52_0 - f51 * a12
-    a53_1 = a53_0 - f51 * a13
-    a54_1 = a54_0 - f51 * a14
-    a55_1 = a55_0 - f51 * a15
-    b5_1 = b5_0 - f51 * b1
-    inv2 = 1.0 / a22_1
-    f32 = a32_1 * inv2
-    a33_2 = a33_1 - f32 * a23_1
-    a34_2 = a34_1 - f32 * a24_1
-    a35_2 = a35_1 - f32 * a25_1
-    b3_2 = b3_1 - f32 * b2_1
-    f42 = a42_1 * inv2
-    a43_2 = a43_1 - f42 * a23_1
-    a44_2 = a44_1 - f42 * a24_1
-    a45_2 = a45_1 - f42 * a25_1
-    b4_2 = b4_1 - f42 * b2_1
-    f52 = a52_1 * inv2
-    a53_2 = a53_1 - f52 * a23_1
-    a54_2 = a54_1 - f52 * a24_1
-    a55_2 = a55_1 - f52 * a25_1
-    b5_2 = b5_1 - f52 * b2_1
-    inv3 = 1.0 / a33_2
-    f43 = a43_2 * inv3
-    a44_3 = a44_2 - f43 * a34_2
-    a45_3 = a45_2 - f43 * a35_2
-    b4_3 = b4_2 - f43 * b3_2
-    f53 = a53_2 * inv3
-    a54_3 = a54_2 - f53 * a34_2
-    a55_3 = a55_2 - f53 * a35_2
-    b5_3 = b5_2 - f53 * b3_2
-    inv4 = 1.0 / a44_3
-    f54 = a54_3 * inv4
-    a55_4 = a55_3 - f54 * a45_3
-    b5_4 = b5_3 - f54 * b4_3
-    inv5 = 1.0 / a55_4
-    x5 = (b5_4) * inv5
-    x4 = (b4_3 - a45_3 * x5) * inv4
-    x3 = (b3_2 - a34_2 * x4 - a35_2 * x5) * inv3
-    x2 = (b2_1 - a23_1 * x3 - a24_1 * x4 - a25_1 * x5) * inv2
-    x1 = (b1 - a12 * x2 - a13 * x3 - a14 * x4 - a15 * x5) * inv1
-    x0 = (b0 - a01 * x1 - a02 * x2 - a03 * x3 - a04 * x4 - a05 * x5) * inv0
+    idd = 1.0 / (a11 * a22 - a12 * a21)
+    d11 = a22 * idd
+    d12 = -a12 * idd
+    d21 = -a21 * idd
+    d22 = a11 * idd
+    # Y = A11^-1 A12, y = A11^-1 b1
+    y13 = d11 * a13 + d12 * a23
+    y14 = d11 * a14 + d12 * a24
+    y15 = d11 * a15 + d12 * a25
+    y23 = d21 * a13 + d22 * a23
+    y24 = d21 * a14 + d22 * a24
+    y25 = d21 * a15 + d22 * a25
+    y03 = (a03 - a01 * y13 - a02 * y23) * inv0
+    y04 = (a04 - a01 * y14 - a02 * y24) * inv0
+    y05 = (a05 - a01 * y15 - a02 * y25) * inv0
+    c1 = d11 * b1 + d12 * b2
+    c2 = d21 * b1 + d22 * b2
+    c0 = (b0 - a01 * c1 - a02 * c2) * inv0
+    # Schur complement S = A22 - A21 Y (a30 = 0), r = b2 - A21 y
+    s33 = a33 - (a31 * y13 + a32 * y23)
+    s34 = a34 - (a31 * y14 + a32 * y24)
+    s35 = a35 - (a31 * y15 + a32 * y25)
+    s43 = a43 - (a40 * y03 + a41 * y13 + a42 * y23)
+    s44 = a44 - (a40 * y04 + a41 * y14 + a42 * y24)
+    s45 = a45 - (a40 * y05 + a41 * y15 + a42 * y25)
+    s53 = a53 - (a50 * y03 + a51 * y13 + a52 * y23)
+    s54 = a54 - (a50 * y04 + a51 * y14 + a52 * y24)
+    s55 = a55 - (a50 * y05 + a51 * y15 + a52 * y25)
+    r3 = b3 - (a31 * c1 + a32 * c2)
+    r4 = b4 - (a40 * c0 + a41 * c1 + a42 * c2)
+    r5 = b5 - (a50 * c0 + a51 * c1 + a52 * c2)
+    # S^-1 r by the adjugate (one division)
+    m33 = s44 * s55 - s45 * s54
+    m34 = s35 * s54 - s34 * s55
+    m35 = s34 * s45 - s35 * s44
+    m43 = s45 * s53 - s43 * s55
+    m44 = s33 * s55 - s35 * s53
+    m45 = s35 * s43 - s33 * s45
+    m53 = s43 * s54 - s44 * s53
+    m54 = s34 * s53 - s33 * s54
+    m55 = s33 * s44 - s34 * s43
+    ids = 1.0 / (s33 * m33 + s34 * m43 + s35 * m53)
+    x3 = (m33 * r3 + m34 * r4 + m35 * r5) * ids
+    x4 = (m43 * r3 + m44 * r4 + m45 * r5) * ids
+    x5 = (m53 * r3 + m54 * r4 + m55 * r5) * ids
+    x0 = c0 - (y03 * x3 + y04 * x4 + y05 * x5)
+    x1 = c1 - (y13 * x3 + y14 * x4 + y15 * x5)
+    x2 = c2 - (y23 * x3 + y24 * x4 + y25 * x5)
     return x0, x1, x2, x3, x4, x5
 
 
@@ -652,10 +641,10 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         mvy = mjy + miy - idot * wy
         mvz = mjz + miz - idot * wz
 
-    gbar_qs = fx / (m_r + ms_tot)
+    gbar_qs = fx * (1.0 / (m_r + ms_tot))
     bad_tank = 0
-    gq_of = -1.0
-    gq = 1.0
+    gs_of = -1.0
+    gs = 1.0
 
     # ---- slosh: affine pieces of every tank, then the coupled 6 x 6 system --------------------
     # the 6 x 6 system A (a_b, wd) = b, accumulated in scalars: rigid body, then each tank
@@ -714,15 +703,15 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         gb = TP[k, TP_GBAR_FIX] if TP[k, TP_GBAR_FIX] > 0.0 else max(gbar_qs, GBAR_MIN)
         if TP[k, TP_OMEGA_FIX] > 0.0:
             om = TP[k, TP_OMEGA_FIX]
-        elif shaped:  # omega^2 = gbar / L, L from the potential-flow table
-            om = TP[k, TP_FSCALE] * math.sqrt(gb / ws[w0 + WT_LENGTH])
+        elif shaped:  # omega^2 = gbar / L, L from the potential-flow table (1 / L: off the chain)
+            om = TP[k, TP_FSCALE] * math.sqrt(gb * (1.0 / ws[w0 + WT_LENGTH]))
         else:
             om = slosh_frequency(a_t, ws[w0 + WT_TH], gb, TP[k, TP_FSCALE])
-        if gb != gq_of:  # g^(1/4) of Eq 28, shared by the tanks that see the same gbar
-            gq_of = gb
-            gq = math.sqrt(math.sqrt(gb))
-        zr = TP[k, TP_ZETA_R] if TP[k, TP_ZETA_R] >= 0.0 else smooth_wall_zeta_fast(TP[k, TP_SW_COEF], gq)
-        zt = TP[k, TP_ZETA_T] if TP[k, TP_ZETA_T] >= 0.0 else smooth_wall_zeta_fast(TP[k, TP_SW_COEF], gq)
+        if gb != gs_of:  # g^(1/2) of Eqs 28-29, shared by the tanks that see the same gbar
+            gs_of = gb
+            gs = math.sqrt(gb)
+        zr = TP[k, TP_ZETA_R] if TP[k, TP_ZETA_R] >= 0.0 else smooth_wall_zeta_fast(TP[k, TP_SW_COEF], gs)
+        zt = TP[k, TP_ZETA_T] if TP[k, TP_ZETA_T] >= 0.0 else smooth_wall_zeta_fast(TP[k, TP_SW_COEF], gs)
         if shaped:  # the wetted boundary's smooth-wall damping relative to Eq 28's (tank_tables)
             if TP[k, TP_ZETA_R] < 0.0:
                 zr *= ws[w0 + WT_DAMPF]

@@ -87,6 +87,9 @@ def _chain_bases():
 
 
 _TM_B, _P_B = _chain_bases()
+#: ln of each layer's base temperature (the pressure of a gradient layer is
+#: ``p_b exp(g0 M0 / (R* L_b) (ln T_b - ln T))``: one log per call, not two)
+_LN_TM_B = np.array([math.log(t) for t in _TM_B])  # libm's log, as the kernel's
 
 #: M/M0 from Standard Table 8, geometric 80.0 ... 86.0 km in 0.5 km steps.
 _M_RATIO_Z = np.arange(80000.0, 86000.0 + 1.0, 500.0)
@@ -155,11 +158,12 @@ def us76(alt_m):
         lb = _L_B[i]
         dh = h - _H_B[i]
         tm = _TM_B[i] + lb * dh
+        irt = M0 / (R_STAR * tm)  # off the chain: rho = p M0 / (R* T_M) as one product
         if lb == 0.0:
             p = _P_B[i] * math.exp(-G0 * M0 * dh / (R_STAR * _TM_B[i]))
         else:
-            p = _P_B[i] * (_TM_B[i] / tm) ** (G0 * M0 / (R_STAR * lb))
-        rho = p * M0 / (R_STAR * tm)
+            p = _P_B[i] * math.exp(G0 * M0 / (R_STAR * lb) * (_LN_TM_B[i] - math.log(tm)))
+        rho = p * irt
         c = math.sqrt(GAMMA_AIR * R_STAR * tm / M0)
         ratio = 1.0
         if alt_m > 80000.0:

@@ -71,14 +71,18 @@ def _split_damping(y, z, yd, zd, py, pz, zeta_r, zeta_t, omega, radius):
     """``R_d p`` of Eq 26 for a vector p, with the regularised radial projector P.
 
     ``R_d = zeta_t I + (zeta_r - zeta_t) P`` (Eq 26 is this with ``P = d d^T / r^2``); smooth
-    everywhere and exactly ``zeta I`` (Eq 20) when zeta_r == zeta_t.
+    everywhere and exactly ``zeta I`` (Eq 20) when zeta_r == zeta_t. P's numerator and
+    denominator are multiplied by ``omega^2`` (``tau^2 omega^2 = TAU_REL^2``): the same P
+    without the division ``tau = TAU_REL / omega`` on the flight's chain of dependent
+    operations (docs/vehicle.md section 8).
     """
-    tau = TAU_REL / omega
-    t2 = tau * tau
+    w2 = omega * omega
+    t2w = TAU_REL * TAU_REL
     r_eps = R_EPS_REL * radius
-    den = y * y + z * z + t2 * (yd * yd + zd * zd) + r_eps * r_eps
-    cd = (zeta_r - zeta_t) * (y * py + z * pz) / den
-    cv = (zeta_r - zeta_t) * t2 * (yd * py + zd * pz) / den
+    den = w2 * (y * y + z * z + r_eps * r_eps) + t2w * (yd * yd + zd * zd)
+    q = (zeta_r - zeta_t) / den
+    cd = q * w2 * (y * py + z * pz)
+    cv = q * t2w * (yd * py + zd * pz)
     return zeta_t * py + cd * y + cv * yd, zeta_t * pz + cd * z + cv * zd
 
 
@@ -121,7 +125,9 @@ def slosh_accel(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha,
         by = -f * y - 2.0 * omega * dy_ + uy
         bz = -f * z - 2.0 * omega * dz_ + uz
     # Sherman-Morrison: (I + c d d^T)^-1 b = b - c d (d.b) / (1 + c r^2)
-    sm = cm * (y * by + z * bz) / (1.0 + cm * r2)
+    # the projection's factor depends on the state alone: computed before by, bz are (one
+    # division fewer on the flight's chain of dependent operations, docs/vehicle.md section 8)
+    sm = (y * by + z * bz) * (cm / (1.0 + cm * r2))
     return by - sm * y, bz - sm * z
 
 

@@ -82,7 +82,7 @@ def tank_fill(radius_m, bottom_x_m, density_kg_m3, liquid_kg, mass_scale, sloshi
     return h, ms, bottom_x_m + hs, m0, bottom_x_m + h0, i0, th
 
 
-@kernel
+@kernel(inline=True)
 def tank_fill_shaped(table, n_rows, bottom_x_m, density_kg_m3, liquid_kg, mass_scale, sloshing):
     """Fill and mode-1 mechanical analog of a shaped tank from its modal table.
 
@@ -169,7 +169,7 @@ def tank_fill_rates(radius_m, density_kg_m3, liquid_kg, mass_scale, sloshing, h,
     return dm0, ds0, dj0, dsl, d2sl
 
 
-@kernel
+@kernel(inline=True)
 def tank_fill_shaped_rates(table, n_rows, density_kg_m3, liquid_kg, mass_scale, sloshing, ms, hs, m0, h0):
     """:func:`tank_fill_rates` of :func:`tank_fill_shaped`: the same five derivatives, from
     the slopes of the table segment the liquid volume lies in (the exact derivatives of the
@@ -239,12 +239,14 @@ def smooth_wall_zeta(viscosity_m2_s, radius_m, gbar_m_s2):
 
 
 @kernel
-def smooth_wall_zeta_fast(two_pi_over_coefficient, gbar_quarter):
-    """:func:`smooth_wall_zeta` from precomputed pieces (the hot loop shares ``g^(1/4)``
-    between tanks): ``2 pi / delta = (2 pi / coefficient) g^(1/4)`` with ``coefficient`` =
-    :func:`smooth_wall_coefficient`, then Eq 29. The caller floors g at GBAR_MIN."""
-    r = two_pi_over_coefficient * gbar_quarter
-    return 1.0 / math.sqrt(1.0 + r * r)
+def smooth_wall_zeta_fast(two_pi_over_coefficient, gbar_sqrt):
+    """:func:`smooth_wall_zeta` from precomputed pieces (the hot loop shares ``g^(1/2)``
+    between tanks): ``(2 pi / delta)^2 = (2 pi / coefficient)^2 g^(1/2)`` with ``coefficient`` =
+    :func:`smooth_wall_coefficient`, then Eq 29. The caller floors g at GBAR_MIN. (The square
+    of ``g^(1/4)`` rather than ``g^(1/4)`` itself: one square root fewer on the flight's chain
+    of dependent operations, docs/vehicle.md section 8.)"""
+    c = two_pi_over_coefficient
+    return 1.0 / math.sqrt(1.0 + c * c * gbar_sqrt)
 
 
 def tank_fill_py(radius_m: float, bottom_x_m: float, density_kg_m3: float, liquid_kg: float,
