@@ -9,7 +9,7 @@ Commands (each a fresh process, ``delta-sim`` as installed, else ``python -m del
   burnout, about 159 s of flight);
 * ``delta-sim tank --radius 1.83 --fill-height 10 --accel 9.80665 --json``;
 * ``delta-sim replay DIR --run 0 --json``, DIR a tiny campaign (2 draws of
-  configs/quickstart.yaml, 20 s flights) made in a temporary folder before the timing.
+  configs/quickstart.yaml, 30 s flights) made in a temporary folder before the timing.
 
 **Cold**: empty numba cache (``NUMBA_CACHE_DIR``) and empty design cache
 (``DELTA_SIM_CACHE_DIR``), both new temporary folders, so the checkout's and the user's
@@ -71,17 +71,20 @@ def timed(cmd: list[str], env: dict) -> tuple[float, float]:
 
 
 def tiny_campaign(tmp: Path, env: dict) -> Path:
-    """A 2-draw, 20 s campaign of configs/quickstart.yaml's dispersions, flown in ``tmp``."""
+    """A 2-draw, 30 s campaign of configs/quickstart.yaml's dispersions, flown in ``tmp`` (30 s:
+    longer than the file's growth window, 27 s, which validation requires)."""
     import yaml
 
     cfg = yaml.safe_load((ROOT / "configs" / "quickstart.yaml").read_text())
-    cfg.update(name="bench-cli", draws=2, duration_s=20.0, chunk_size=2,
+    cfg.update(name="bench-cli", draws=2, duration_s=30.0, chunk_size=2,
                vehicle=str(VEHICLE), output={**cfg["output"], "keep_histories": "none"})
     path = tmp / "tiny.yaml"
     path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     out = tmp / "tiny"
-    subprocess.run([*delta_sim_cmd(), "campaign", str(path), "--out", str(out), "--workers", "1",
-                    "--no-progress"], env=env, check=True, capture_output=True, cwd=ROOT)
+    r = subprocess.run([*delta_sim_cmd(), "campaign", str(path), "--out", str(out), "--workers", "1",
+                        "--no-progress"], env=env, capture_output=True, text=True, cwd=ROOT)
+    if r.returncode != 0:
+        raise SystemExit(f"bench_cli: the tiny campaign failed (status {r.returncode}): {r.stderr.strip()}")
     return out
 
 
