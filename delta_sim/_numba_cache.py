@@ -79,21 +79,33 @@ def drop_stale_caches(pkg: Path | None = None, cache_root: str | None = None) ->
     digest = sources_digest(pkg)
     stale = False
     for sub in COMPILED_PACKAGES:
-        src = pkg / sub
-        where = cache_dir(src, root)
-        stamp = where / STAMP
-        try:
-            if stamp.is_file() and stamp.read_text().strip() == digest:
-                continue
-            stale = True
-            where.mkdir(parents=True, exist_ok=True)  # numba would create it to cache
-            own = {f.stem for f in src.glob("*.py")}
-            for f in where.iterdir():
-                if f.suffix in (".nbi", ".nbc") and f.name.split(".", 1)[0] in own:
-                    f.unlink(missing_ok=True)
-            tmp = where / f"{STAMP}.{os.getpid()}.tmp"
-            tmp.write_text(digest)
-            os.replace(tmp, stamp)
-        except OSError:  # read-only cache directory: leave it as it is
-            pass
+        stale = _drop_if_stale(pkg / sub, digest, root) or stale
     return stale
+
+
+def drop_stale_caches_of(source_dir: Path, cache_root: str | None = None) -> bool:
+    """The same for a directory outside the package whose modules compile code that calls the
+    package's kernels (the test suite's hand-written reference loops, ``tests/conftest.py``):
+    its modules' caches are deleted when this package's compiled sources changed since they
+    were written. Returns True when they were out of date."""
+    root = numba_cache_root() if cache_root is None else cache_root
+    return _drop_if_stale(Path(source_dir), sources_digest(Path(__file__).resolve().parent), root)
+
+
+def _drop_if_stale(src: Path, digest: str, root: str) -> bool:
+    where = cache_dir(src, root)
+    stamp = where / STAMP
+    try:
+        if stamp.is_file() and stamp.read_text().strip() == digest:
+            return False
+        where.mkdir(parents=True, exist_ok=True)  # numba would create it to cache
+        own = {f.stem for f in src.glob("*.py")}
+        for f in where.iterdir():
+            if f.suffix in (".nbi", ".nbc") and f.name.split(".", 1)[0] in own:
+                f.unlink(missing_ok=True)
+        tmp = where / f"{STAMP}.{os.getpid()}.tmp"
+        tmp.write_text(digest)
+        os.replace(tmp, stamp)
+    except OSError:  # read-only cache directory: leave it as it is
+        pass
+    return True

@@ -1,11 +1,19 @@
 """Suite-wide setup: the on-disk design cache (delta_sim.design_cache) of this test session
 lives in a fresh temporary folder, removed at the end, so tests neither read a user's cache
 nor write into it (subprocesses inherit the variable); a run with DELTA_SIM_CACHE_DIR
-already set keeps it."""
+already set keeps it. The numba caches of the tests' own compiled helpers (reference loops
+that call the package's kernels) are dropped when the package's compiled sources changed:
+numba keys a cache on its own file only, and a stale helper compares against old code.
+"""
 
 import os
 import shutil
 import tempfile
+from pathlib import Path
+
+from delta_sim._numba_cache import drop_stale_caches_of
+
+drop_stale_caches_of(Path(__file__).resolve().parent)
 
 _made = None
 

@@ -54,6 +54,32 @@ def test_only_the_packages_own_cache_files_are_touched(tmp_path):
     assert sorted(p.name for p in pyc.iterdir()) == sorted([f.name for f in foreign] + [STAMP])
 
 
+def test_a_test_directorys_caches_follow_the_package_sources(tmp_path, monkeypatch):
+    """drop_stale_caches_of (tests/conftest.py): a directory outside the package whose compiled
+    helpers call the package's kernels (the suite's reference loops) loses its own modules'
+    caches when the package's compiled sources change, and keeps them otherwise; found when a
+    reference loop of tests/test_integrate.py, cached against the old slosh kernels, failed
+    its bit-for-bit comparison after an edit of delta_sim/slosh/models.py."""
+    import delta_sim._numba_cache as nc
+
+    pkg = _fake_package(tmp_path)
+    monkeypatch.setattr(nc, "__file__", str(pkg / "_numba_cache.py"))
+    tests = tmp_path / "tests"
+    tests.mkdir()
+    (tests / "test_loop.py").write_text("x = 1\n")
+    cache = tests / "__pycache__" / "test_loop._ref-10.py311.nbi"
+    other = tests / "__pycache__" / "elsewhere._ref-10.py311.nbi"
+    cache.parent.mkdir()
+    for f in (cache, other):
+        f.write_bytes(b"x")
+    assert nc.drop_stale_caches_of(tests, cache_root="") is True  # no stamp yet
+    assert not cache.exists() and other.exists()
+    cache.write_bytes(b"fresh")
+    assert nc.drop_stale_caches_of(tests, cache_root="") is False and cache.exists()
+    (pkg / "slosh" / "models.py").write_text("A = 3\n")  # the package's kernels changed
+    assert nc.drop_stale_caches_of(tests, cache_root="") is True and not cache.exists()
+
+
 def test_numba_cache_dir_is_honoured(tmp_path):
     pkg = _fake_package(tmp_path)
     root = tmp_path / "numba_cache"
