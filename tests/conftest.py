@@ -13,7 +13,8 @@ from pathlib import Path
 
 from delta_sim._numba_cache import drop_stale_caches_of
 
-drop_stale_caches_of(Path(__file__).resolve().parent)
+# numba names a cache folder after the absolute, unresolved path of the source (os.path.abspath)
+drop_stale_caches_of(Path(os.path.abspath(__file__)).parent)
 
 _made = None
 

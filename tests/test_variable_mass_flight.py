@@ -177,10 +177,10 @@ def test_switch_off_flies_the_results_from_before_the_terms():
     """Every slosh model: the frozen booster with ``variable_mass: false`` reproduces the
     stored flights of efd1a1e (main before the terms). Measured on the machine that stored
     them: bit for bit until issue 15's shorter chains of operations (docs/vehicle.md section 8)
-    moved the round-off: now within 5e-12 of each channel's scale (the worst: the yaw rate, a
-    6e-7 rad/s channel; the geodetic altitude's ~2e-9 m is taken relative to the Earth's
-    radius). Asserted to 1e-10 of each channel's scale, so that round-off does not fail it,
-    while any variable-mass term
+    moved the round-off: now within 3.1e-11 of each channel's scale (the worst: the geodetic
+    altitude, 2e-9 m of the 74 m climbed, a difference of two 6.4e6 m lengths; then the yaw
+    rate, a 6e-7 rad/s channel, at 5e-12). Asserted to 1e-10 of each channel's scale, so that
+    round-off does not fail it, while any variable-mass term
     leaking into the off path (the c.m. drift alone is ~1e-3 of the position change in 4 s)
     does. With the switch on the same flights differ from the reference by far more."""
     ref = np.load(OFF_REFERENCE)
@@ -200,8 +200,6 @@ def test_switch_off_flies_the_results_from_before_the_terms():
             if name.startswith("eci_") and name[4] in "xyz":   # positions: their change
                 a, b = a - a[0], b - a[0]
             scale = max(float(np.max(np.abs(a))), 1e-30)
-            if name == "altitude_m":  # a difference of two ~6.4e6 m lengths: its round-off
-                scale = 6.378137e6    # is relative to the Earth's radius, not to the 74 m climbed
             out = max(out, float(np.max(np.abs(a - b))) / scale)
         return out
 

@@ -43,10 +43,10 @@ checked against probing the kernels with unit inputs), so
     m_r a_b = F_ext + sum F_k,      I wd = M_ext - w x I w + sum rho_k x F_k
 
 gives a 6 x 6 linear system in (a_b, wd), solved by its 3 x 3 blocks (:func:`solve6_coupled`,
-which skips the structurally zero a10, a20, a30) in every RHS evaluation. No lag, no iteration; the residual is round-off
-(tests/test_coupling_conservation.py). For the linear models ``S = diag(1, 0, 0)``: the
-lateral tank force ``m (w^2 delta + 2 zeta w delta_dot)`` does not depend on the body's
-acceleration, and the slosh mass is carried rigidly along x.
+which skips the structurally zero a10, a20, a30) in every RHS evaluation. No lag, no
+iteration; the residual is round-off (tests/test_coupling_conservation.py). For the linear
+models ``S = diag(1, 0, 0)``: the lateral tank force ``m (w^2 delta + 2 zeta w delta_dot)``
+does not depend on the body's acceleration, and the slosh mass is carried rigidly along x.
 
 Variable-mass terms (docs/vehicle_variable_mass.md, switch ``dynamics.variable_mass``,
 ``P_VARIABLE_MASS``; default on)

@@ -77,12 +77,12 @@ def _split_damping(y, z, yd, zd, py, pz, zeta_r, zeta_t, omega, radius):
     operations (docs/vehicle.md section 8).
     """
     w2 = omega * omega
-    t2w = TAU_REL * TAU_REL
+    tau2w2 = TAU_REL * TAU_REL  # tau^2 omega^2
     r_eps = R_EPS_REL * radius
-    den = w2 * (y * y + z * z + r_eps * r_eps) + t2w * (yd * yd + zd * zd)
+    den = w2 * (y * y + z * z + r_eps * r_eps) + tau2w2 * (yd * yd + zd * zd)
     q = (zeta_r - zeta_t) / den
     cd = q * w2 * (y * py + z * pz)
-    cv = q * t2w * (yd * py + zd * pz)
+    cv = q * tau2w2 * (yd * py + zd * pz)
     return zeta_t * py + cd * y + cv * yd, zeta_t * pz + cd * z + cv * zd
 
 
