@@ -112,8 +112,8 @@ from delta_sim.kernel_interface import (
 from delta_sim.slosh.models import BAUER, BAUER_EQ20, SPHERICAL, slosh_accel, slosh_axial
 from delta_sim.vehicle.aero import aero_coefficients
 from delta_sim.vehicle.mass_properties import (
-    GBAR_MIN, slosh_frequency, smooth_wall_zeta_fast, tank_fill, tank_fill_rates, tank_fill_shaped,
-    tank_fill_shaped_rates,
+    GBAR_MIN, shaped_bracket, shaped_fill_at, shaped_rates_at, slosh_frequency, smooth_wall_zeta_fast,
+    tank_fill, tank_fill_rates,
 )
 from delta_sim.vehicle.propulsion import table_interp, table_interp2, table_slope, thrust_and_flow
 
@@ -396,23 +396,41 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         izz = ws[wm + WM_IZZ]
     else:
         sloshing = model >= 0
+        vm_on = P[P_VARIABLE_MASS] != 0.0
         m_r = P[P_M_S]
         mx = m_r * P[P_X_S]
         ms_tot = 0.0
         for k in range(nt):
             w0 = W_TANK0 + WT_BLOCK * k
             ml = s[TANK0 + TANK_BLOCK * k + T_MASS]
+            xb = TP[k, TP_BOTTOM_X]
+            r0 = r1 = r2 = r3 = r4 = 0.0
             if TP[k, TP_SHAPED] > 0.0:  # domed or spherical: the tank's modal table
-                h, ms, xs, m0, x0p, i0, ln, sr, dfac = tank_fill_shaped(
-                    TT[k], int(TP[k, TP_N_ROWS]), TP[k, TP_BOTTOM_X], TP[k, TP_DENSITY], ml,
-                    TP[k, TP_MSCALE], sloshing)
+                tt = TT[k]
+                mc, vl, lo, hi, wt = shaped_bracket(tt, int(TP[k, TP_N_ROWS]), TP[k, TP_DENSITY], ml)
+                h, ms, xs, m0, x0p, i0, ln, sr, dfac = shaped_fill_at(
+                    tt, lo, hi, wt, mc, vl, xb, TP[k, TP_DENSITY], TP[k, TP_MSCALE], sloshing)
                 th = 0.0
+                if vm_on:  # the fill's rates per kg of liquid (variable-mass terms), same segment
+                    r0, r1, r2, r3, r4 = shaped_rates_at(
+                        tt, lo, hi, wt, mc, vl, ml, TP[k, TP_DENSITY], TP[k, TP_MSCALE], sloshing,
+                        ms, xs - xb, m0, x0p - xb)
             else:  # flat-bottomed cylinder: Eqs 1-4 in closed form
-                h, ms, xs, m0, x0p, i0, th = tank_fill(TP[k, TP_RADIUS], TP[k, TP_BOTTOM_X], TP[k, TP_DENSITY],
+                h, ms, xs, m0, x0p, i0, th = tank_fill(TP[k, TP_RADIUS], xb, TP[k, TP_DENSITY],
                                                      ml, TP[k, TP_MSCALE], sloshing)
                 ln = 0.0
                 sr = TP[k, TP_RADIUS]
                 dfac = 1.0
+                if vm_on:
+                    r0, r1, r2, r3, r4 = tank_fill_rates(
+                        TP[k, TP_RADIUS], TP[k, TP_DENSITY], ml, TP[k, TP_MSCALE], sloshing, h, ms,
+                        xs - xb, m0, x0p - xb, th)
+            if vm_on:
+                ws[w0 + WT_DM0] = r0
+                ws[w0 + WT_DS0] = r1
+                ws[w0 + WT_DJ0] = r2
+                ws[w0 + WT_DSL] = r3
+                ws[w0 + WT_D2SL] = r4
             ws[w0 + WT_LENGTH] = ln
             ws[w0 + WT_SURF_R] = sr
             ws[w0 + WT_DAMPF] = dfac
@@ -447,27 +465,6 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         ws[wm + WM_IZZ] = izz
         # a NaN mass never matches its key, so the memo needs no further guard
         ws[wm + WM_VALID] = 1.0
-        if P[P_VARIABLE_MASS] != 0.0:
-            # the fill's rates per kg of liquid (the derivatives of the fill functions above),
-            # for the c.m. and inertia rates of the variable-mass terms
-            for k in range(nt):
-                w0 = W_TANK0 + WT_BLOCK * k
-                xb = TP[k, TP_BOTTOM_X]
-                ml = ws[w0 + WT_MKEY]
-                if TP[k, TP_SHAPED] > 0.0:
-                    r0, r1, r2, r3, r4 = tank_fill_shaped_rates(
-                        TT[k], int(TP[k, TP_N_ROWS]), TP[k, TP_DENSITY], ml, TP[k, TP_MSCALE], sloshing,
-                        ws[w0 + WT_MS], ws[w0 + WT_XS] - xb, ws[w0 + WT_M0], ws[w0 + WT_X0POS] - xb)
-                else:
-                    r0, r1, r2, r3, r4 = tank_fill_rates(
-                        TP[k, TP_RADIUS], TP[k, TP_DENSITY], ml, TP[k, TP_MSCALE], sloshing, ws[w0 + WT_H],
-                        ws[w0 + WT_MS], ws[w0 + WT_XS] - xb, ws[w0 + WT_M0], ws[w0 + WT_X0POS] - xb,
-                        ws[w0 + WT_TH])
-                ws[w0 + WT_DM0] = r0
-                ws[w0 + WT_DS0] = r1
-                ws[w0 + WT_DJ0] = r2
-                ws[w0 + WT_DSL] = r3
-                ws[w0 + WT_D2SL] = r4
 
     # ---- gravity (J2), position on the rotating Earth, atmosphere, wind ---------------------
     if P[P_GRAVITY] != 0.0:

@@ -99,9 +99,24 @@ def tank_fill_shaped(table, n_rows, bottom_x_m, density_kg_m3, liquid_kg, mass_s
     end row is held; below the first (a drained tank's residual) the slosh mass is scaled with
     the liquid volume.
     """
+    m, v, lo, hi, w = shaped_bracket(table, n_rows, density_kg_m3, liquid_kg)
+    return shaped_fill_at(table, lo, hi, w, m, v, bottom_x_m, density_kg_m3, mass_scale, sloshing)
+
+
+@kernel(inline=True)
+def shaped_bracket(table, n_rows, density_kg_m3, liquid_kg):
+    """``(m, v, lo, hi, w)``: the liquid mass floored at 0, its volume and the table segment
+    and weight it lies at; shared by :func:`shaped_fill_at` and :func:`shaped_rates_at` (the
+    RHS brackets each tank once per fill)."""
     m = max(liquid_kg, 0.0)
     v = m / density_kg_m3
     lo, hi, w = table_bracket(v, table, n_rows)  # ST_VOLUME is the table's first column
+    return m, v, lo, hi, w
+
+
+@kernel(inline=True)
+def shaped_fill_at(table, lo, hi, w, m, v, bottom_x_m, density_kg_m3, mass_scale, sloshing):
+    """:func:`tank_fill_shaped` from :func:`shaped_bracket`'s results."""
     a = table[lo]
     b = table[hi]
     h = a[ST_FILL] + w * (b[ST_FILL] - a[ST_FILL])
@@ -176,11 +191,15 @@ def tank_fill_shaped_rates(table, n_rows, density_kg_m3, liquid_kg, mass_scale, 
     linear interpolation; zero where the end rows are held, the first row's slosh volume
     scaled with the liquid below it) and the fill's results (heights above the lowest point).
     The liquid's first moment is ``m_L h_c(v)``."""
+    m, v, lo, hi, w = shaped_bracket(table, n_rows, density_kg_m3, liquid_kg)
+    return shaped_rates_at(table, lo, hi, w, m, v, liquid_kg, density_kg_m3, mass_scale, sloshing, ms, hs, m0, h0)
+
+
+@kernel(inline=True)
+def shaped_rates_at(table, lo, hi, w, m, v, liquid_kg, density_kg_m3, mass_scale, sloshing, ms, hs, m0, h0):
+    """:func:`tank_fill_shaped_rates` from :func:`shaped_bracket`'s results."""
     dml = 1.0 if liquid_kg > 0.0 else 0.0
-    m = max(liquid_kg, 0.0)
-    v = m / density_kg_m3
     dv = dml / density_kg_m3
-    lo, hi, w = table_bracket(v, table, n_rows)
     a = table[lo]
     b = table[hi]
     hc = a[ST_CM_H] + w * (b[ST_CM_H] - a[ST_CM_H])
@@ -280,5 +299,6 @@ def combine_lumps(lumps) -> tuple[float, float, float, float]:
     return m, x, ixx, iyy
 
 
-__all__ = ["tank_fill", "tank_fill_shaped", "tank_fill_rates", "tank_fill_shaped_rates", "slosh_frequency", "smooth_wall_zeta", "smooth_wall_zeta_fast", "smooth_wall_coefficient", "tank_fill_py", "rigid_body_py",
+__all__ = ["tank_fill", "tank_fill_shaped", "tank_fill_rates", "tank_fill_shaped_rates", "shaped_bracket",
+           "shaped_fill_at", "shaped_rates_at", "slosh_frequency", "smooth_wall_zeta", "smooth_wall_zeta_fast", "smooth_wall_coefficient", "tank_fill_py", "rigid_body_py",
            "combine_lumps", "GBAR_MIN", "H_MIN_REL", "np"]
