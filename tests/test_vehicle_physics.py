@@ -168,15 +168,25 @@ def test_burnout_memo_follows_every_input_it_reads():
 
 def test_pd_schedule_points_are_the_rigid_parameters_of_their_times():
     """The schedule's gains come from the rigid body at each point's time (NominalBurn holds the
-    burn's invariants once per model): the pitch gain at every point equals the one built from
-    rigid_parameters_at, bit for bit."""
-    from delta_sim.vehicle.arrays import pd_schedule, rigid_parameters_at
+    burn's invariants once per model): the pitch gain at every point equals the one rebuilt
+    here from the primitives (the structure lump, the throttle integral, each tank's fill
+    built afresh), bit for bit."""
+    from delta_sim.vehicle.arrays import pd_schedule, structure_lump
+    from delta_sim.vehicle.mass_properties import rigid_body_py
+    from delta_sim.vehicle.tank_tables import fill_of
 
     m = load_vehicle(BOOSTER).model
     pd = m.autopilot.pd
     pts = pd_schedule(m)
     assert len(pts) > 20
+    mdot = m.engines.thrust_vac_n / (m.engines.isp_vac_s * G0)
+    fr = flow_fractions(m)
+    tab = throttle_table(m)
     for p in pts[::7]:
-        rp = rigid_parameters_at(m, p["time_s"])
-        g = rp["iyy_kg_m2"] / (rp["thrust_vac_n"] * rp["control_arm_m"])
+        t = p["time_s"]
+        used = mdot * throttle_integral(tab, float(t))
+        fills = [fill_of(tk, tk.load_kg - fr[n] * used, sloshing=False) for n, tk in m.tanks.items()]
+        mass, x, _, iyy = rigid_body_py(*structure_lump(m), fills)
+        thrust = float(np.interp(t, tab[:, 0], tab[:, 1])) * m.engines.thrust_vac_n
+        g = iyy / (thrust * (x - m.engines.gimbal_x_m))
         assert p["d"][0, 1] == -(g * pd.bandwidth_rad_s * pd.bandwidth_rad_s)

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -109,21 +110,25 @@ def rigid_cg_station(model, masses: dict, sloshing: bool) -> float:
 
 
 class NominalBurn:
-    """The nominal burn of one vehicle model: what its rigid-body parameters along the burn
-    need that does not change with time (the structure's lump and yaw inertia, the throttle
-    table, the full mass flow and each tank's share and flight table), computed once;
-    :func:`pd_schedule` evaluates ~30 points of a burn (a campaign builds one schedule per
-    draw: rebuilding these per point cost ~6 ms of a ~60 ms flight). The arithmetic per point
-    is the same as before, so the values are the same to the bit."""
+    """The nominal burn of one vehicle model: what its tank masses and rigid-body parameters
+    along the burn need that does not change with time (the throttle table, the full mass
+    flow and each tank's share; for the rigid body also the structure's lump and yaw inertia
+    and each tank's flight table, built on first use), computed once: :func:`pd_schedule`
+    evaluates ~30 points of a burn (a campaign builds one schedule per draw: rebuilding these
+    per point cost ~6 ms of a ~60 ms flight). The arithmetic per point is the same as before,
+    so the values are the same to the bit."""
 
     def __init__(self, model):
         self.model = model
-        self.struct = structure_lump(model)
-        self.izz_s = structure_inertia(model)[2]
         self.throttle = throttle_table(model)
         self.mdot_full = model.engines.thrust_vac_n / (model.engines.isp_vac_s * G0)
         self.shares = flow_fractions(model)
-        self.tables = {n: tank_table(t) for n, t in model.tanks.items()}
+
+    @cached_property
+    def _rigid(self):
+        """(structure lump, structure yaw inertia, each tank's flight table)."""
+        m = self.model
+        return structure_lump(m), structure_inertia(m)[2], {n: tank_table(t) for n, t in m.tanks.items()}
 
     def tank_masses(self, t_s: float) -> dict[str, float]:
         """Liquid in each tank at flight time t along the nominal burn, kg."""
@@ -133,12 +138,12 @@ class NominalBurn:
     def rigid_parameters(self, t_s: float) -> dict:
         """:func:`rigid_parameters_at` at time t."""
         model = self.model
-        m_s, x_s, ixx_s, iyy_s = self.struct
-        fills = [fill_of(t, m, sloshing=False, table=self.tables[n])
+        (m_s, x_s, ixx_s, iyy_s), izz_s, tables = self._rigid
+        fills = [fill_of(t, m, sloshing=False, table=tables[n])
                  for (n, t), m in zip(model.tanks.items(), self.tank_masses(t_s).values())]
         m, x, ixx, iyy = rigid_body_py(m_s, x_s, ixx_s, iyy_s, fills)
         # yaw: the same lateral parallel-axis terms on the structure's own yaw inertia (as the RHS)
-        izz = rigid_body_py(m_s, x_s, ixx_s, self.izz_s, fills)[3]
+        izz = rigid_body_py(m_s, x_s, ixx_s, izz_s, fills)[3]
         k = float(np.interp(t_s, self.throttle[:, 0], self.throttle[:, 1]))
         return {"mass_kg": m, "cg_x_m": x, "ixx_kg_m2": ixx, "iyy_kg_m2": iyy, "izz_kg_m2": izz,
                 "thrust_vac_n": k * model.engines.thrust_vac_n,
@@ -147,10 +152,7 @@ class NominalBurn:
 
 def nominal_tank_masses(model, t_s: float) -> dict[str, float]:
     """Liquid in each tank at flight time t along the nominal burn (throttle schedule), kg."""
-    mdot_full = model.engines.thrust_vac_n / (model.engines.isp_vac_s * G0)
-    used = mdot_full * throttle_integral(throttle_table(model), float(t_s))
-    fr = flow_fractions(model)
-    return {n: t.load_kg - fr[n] * used for n, t in model.tanks.items()}
+    return NominalBurn(model).tank_masses(t_s)
 
 
 def rigid_parameters_at(model, t_s: float) -> dict:
