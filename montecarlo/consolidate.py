@@ -36,6 +36,44 @@ def _first_run_id(path: Path) -> int:
     return int(pa.compute.min(t.column("run_id")).as_py()) if t.num_rows else -1
 
 
+def _part_keys(path: Path) -> tuple[int, list[str]]:
+    """A part's first run id and its column names, from its footer alone where its statistics
+    give the id (the writer's default), else by reading the column."""
+    meta = pq.ParquetFile(path).metadata
+    names = meta.schema.to_arrow_schema().names
+    if meta.num_rows == 0:
+        return -1, names
+    j = names.index("run_id")
+    stats = [meta.row_group(g).column(j).statistics for g in range(meta.num_row_groups)]
+    if all(st is not None and st.has_min_max for st in stats):
+        return int(min(st.min for st in stats)), names
+    return _first_run_id(path), names
+
+
+def _conformed(part: pa.Table, schema: pa.Schema) -> pa.Table:
+    """A part's rows in ``schema``'s columns and types, sorted by (run_id, model): a column the
+    part lacks is nulls, one it stored as arrow's null type (no value in that chunk) is cast.
+    (Arrow alone: a pandas round trip per part cost ~30 ms, 4 s at the end of 1000 draws.)"""
+    n = part.num_rows
+    have = set(part.column_names)
+    cols = [part.column(f.name).cast(f.type) if f.name in have else pa.nulls(n, f.type) for f in schema]
+    table = pa.Table.from_arrays(cols, schema=schema)
+    return table.take(pa.compute.sort_indices(table, sort_keys=[("run_id", "ascending"), ("model", "ascending")]))
+
+
+def _pandas_metadata(first: Path | None, names: list[str], extra: list[str], schema: pa.Schema) -> dict:
+    """The schema metadata pandas gives the first part's rows in the file's columns (what
+    ``read_parquet`` restores the dtypes from)."""
+    df = pd.read_parquet(first) if first is not None else pd.DataFrame(columns=names)
+    for c in names:
+        if c not in df.columns:
+            df[c] = None
+    df = df[names]
+    for c in extra:
+        df[c] = df[c].astype("float64")
+    return dict(pa.Table.from_pandas(df, schema=schema, preserve_index=False).schema.metadata or {})
+
+
 def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: dict[bytes, bytes],
                row_group_rows: int = ROW_GROUP_ROWS) -> None:
     """Stream ``parts`` into ``out`` (atomically: a temporary name, then ``os.replace``).
@@ -43,8 +81,9 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
     ``fixed``: the fixed columns and their dtypes (``row_columns``); ``metadata``: schema
     metadata added to the file's (provenance, the campaign and vehicle texts).
     """
-    parts = sorted(parts, key=_first_run_id)
-    extra = sorted({n for p in parts for n in pq.read_schema(p).names} - set(fixed))
+    keys = {p: _part_keys(p) for p in parts}
+    parts = sorted(parts, key=lambda p: keys[p][0])
+    extra = sorted({n for p in parts for n in keys[p][1]} - set(fixed))
     names = list(fixed) + extra
     dtypes = {**fixed, **{c: "float64" for c in extra}}
     schema = pa.schema([pa.field(c, _ARROW[dtypes[c]]) for c in names])
@@ -59,19 +98,11 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
 
     try:
         for p in parts or [None]:
-            df = pd.read_parquet(p) if p is not None else pd.DataFrame(columns=names)
-            for c in names:
-                if c not in df.columns:
-                    df[c] = None
-            df = df[names]
-            for c in extra:
-                df[c] = df[c].astype("float64")
-            df = df.sort_values(["run_id", "model"], kind="stable").reset_index(drop=True)
-            table = pa.Table.from_pandas(df, schema=schema, preserve_index=False)
+            table = _conformed(pq.read_table(p, use_threads=False), schema) if p is not None else schema.empty_table()
             if writer is None:
-                meta = dict(table.schema.metadata or {})  # pandas' own (dtypes for read_parquet)
+                meta = _pandas_metadata(p, names, extra, schema)
                 meta.update(metadata)
-                writer = pq.ParquetWriter(tmp, table.schema.with_metadata(meta))
+                writer = pq.ParquetWriter(tmp, schema.with_metadata(meta))
             buffer.append(table.replace_schema_metadata(writer.schema.metadata))
             if sum(t.num_rows for t in buffer) >= row_group_rows:
                 flush()

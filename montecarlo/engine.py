@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 from delta_sim.errors import InputError
 from montecarlo import stopping
 from montecarlo.executors import CampaignInterrupted, open_executor
-from montecarlo.runner import is_flagged
+from montecarlo.runner import flagged_run_ids
 from montecarlo.store import ResultStore
 
 
@@ -154,9 +154,7 @@ def _fly_chunks(store, campaign, out_dir, pool, backend, progress, abort_after_c
     flown = 0
     try:
         for i, result in enumerate(_staged(campaign, store, pool, todo, backend, progress)):
-            rows = result.rows.to_dict("records")
-            flagged_runs = len({r["run_id"] for r in rows if is_flagged(r)})
-            store.write_chunk(result, flagged_runs)
+            store.write_chunk(result, len(flagged_run_ids(result.rows)))
             flight_s += result.flight_s
             chunk_s += result.total_s
             flown += len(result.run_ids)

@@ -115,6 +115,7 @@ class WorkerPool:
         self.procs: dict = {}  # conn -> (process, run ids or None)
         self.ready: dict = {}  # conn -> whether the worker has loaded the campaign
         self.start_failures = 0  # workers in a row that died before they were ready
+        self.loaded = None  # (campaign, backend) the workers were started with
 
     #: workers in a row that may die before they are ready (a broken environment, not a chunk)
     MAX_START_FAILURES = 3
@@ -131,22 +132,19 @@ class WorkerPool:
         return parent
 
     def run(self, campaign, chunks, backend=None) -> Iterator[ChunkResult]:
+        """Yield the chunks' results as they complete. The workers stay up after a run that
+        completed (a campaign with a stopping rule runs once per segment: restarting them
+        cost ~2 s each time) unless the next run is another campaign's; an interrupted
+        run (an exception, or the caller closing this generator) stops them."""
+        if self.procs and self.loaded is not None and (self.loaded[0] is not campaign or self.loaded[1] is not backend):
+            self.close()  # the workers hold another campaign
+        self.loaded = (campaign, backend)
         queue = collections.deque((list(ids), 0, True) for ids in chunks)  # ids, deaths, whole chunk
         busy = {}  # conn -> (ids, deaths, whole)
+        completed = False
         try:
             while queue or busy:
-                while queue and len(busy) < self.workers:
-                    idle = [c for c, (_, held) in self.procs.items() if held is None]
-                    conn = idle[0] if idle else self._start(campaign, backend)
-                    task = queue.popleft()
-                    try:
-                        conn.send(task[0])
-                    except OSError:  # died while idle: replace it, keep the task
-                        self._drop(conn)
-                        queue.appendleft(task)
-                        continue
-                    self.procs[conn][1] = task[0]
-                    busy[conn] = task
+                self._hand_out(queue, busy, campaign, backend)
                 sentinels = {self.procs[c][0].sentinel: c for c in busy}
                 for ready in wait(list(busy) + list(sentinels)):
                     conn = sentinels.get(ready, ready)
@@ -171,9 +169,29 @@ class WorkerPool:
                     kind, payload = msg
                     if kind == "error":
                         raise ChunkError(f"a chunk failed in a worker process:\n{payload}")
+                    # the next chunk goes out before the caller stores this one: the worker
+                    # flies while the parent writes (storing a chunk took ~5 % of its flight time)
+                    self._hand_out(queue, busy, campaign, backend)
                     yield payload
+            completed = True
         finally:
-            self.close()
+            if not completed:
+                self.close()
+
+    def _hand_out(self, queue, busy, campaign, backend) -> None:
+        """Send queued chunks to idle workers (starting workers up to ``workers``)."""
+        while queue and len(busy) < self.workers:
+            idle = [c for c, (_, held) in self.procs.items() if held is None]
+            conn = idle[0] if idle else self._start(campaign, backend)
+            task = queue.popleft()
+            try:
+                conn.send(task[0])
+            except OSError:  # died while idle: replace it, keep the task
+                self._drop(conn)
+                queue.appendleft(task)
+                continue
+            self.procs[conn][1] = task[0]
+            busy[conn] = task
 
     def _lost(self, conn, task, queue, campaign) -> Iterator[ChunkResult]:
         ids, deaths, whole = task

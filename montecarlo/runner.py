@@ -77,19 +77,27 @@ def row_columns(campaign) -> dict[str, str]:
     return cols
 
 
+def _text(v) -> str | None:
+    """A string column's cell: None for a missing value (None or NaN), else ``str(v)``."""
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)
+
+
 def tabulate(campaign, rows: list[dict]) -> pd.DataFrame:
-    """Rows as a DataFrame with the fixed column order and dtypes; ``flight.*`` sorted after."""
+    """Rows as a DataFrame with the fixed column order and dtypes; ``flight.*`` sorted after
+    (float64). A key a row lacks is a missing value (NaN; None in a string column).
+
+    Built column by column with numpy (the DataFrame of dicts and a pandas ``astype`` per
+    column cost ~15 ms a chunk); the same frame, value for value and dtype for dtype
+    (tests/test_campaign_machinery.py)."""
     fixed = row_columns(campaign)
     extra = sorted({k for r in rows for k in r} - set(fixed))
-    df = pd.DataFrame(rows, columns=list(fixed) + extra)
-    for c, dt in fixed.items():
-        if dt == "string":
-            df[c] = df[c].map(lambda v: None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)).astype(object)
-        else:
-            df[c] = df[c].astype(dt)
-    for c in extra:
-        df[c] = df[c].astype("float64")
-    return df
+    cols = {}
+    for c, dt in [*fixed.items(), *((c, "float64") for c in extra)]:
+        vals = [r.get(c, math.nan) for r in rows]
+        # a Series with an explicit dtype: pandas would infer its own string dtype from the array
+        arr = np.array([_text(v) for v in vals], dtype=object) if dt == "string" else np.array(vals, dtype=dt)
+        cols[c] = pd.Series(arr, dtype=arr.dtype, copy=False)
+    return pd.DataFrame(cols, columns=list(cols))
 
 
 def _tank_radius(result, tank: str) -> float:
@@ -164,6 +172,16 @@ def _nonfinite_time(result) -> float:
 
 def is_flagged(row: dict) -> bool:
     return bool(row["rotary"] or row["unstable"] or row["diverged"] or row["status"] != STATUS_OK)
+
+
+def flagged_run_ids(rows: pd.DataFrame) -> set[int]:
+    """The run ids of a results table with a row :func:`is_flagged` (column-wise: the
+    parent process counts each chunk's, and a row-by-row pass cost ~25 ms a chunk)."""
+    if not len(rows):
+        return set()
+    mask = (rows["rotary"].to_numpy(dtype=bool) | rows["unstable"].to_numpy(dtype=bool)
+            | rows["diverged"].to_numpy(dtype=bool) | (rows["status"].to_numpy(dtype=object) != STATUS_OK))
+    return {int(r) for r in rows["run_id"].to_numpy()[mask]}
 
 
 def _history_table(run_ids: list[int], results: list, step: int, patterns) -> pa.Table | None:

@@ -40,11 +40,19 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 MET = "met"
 FAILED = "failed"
 NOT_SHOWN = "not shown"
+
+
+def _binom():
+    """scipy's binomial distribution, imported on first use: ``scipy.stats`` takes ~0.4 s to
+    import, and every campaign process imports this module (the campaign workers and a
+    campaign without a requirement or stopping rule never call it)."""
+    from scipy.stats import binom
+
+    return binom
 
 
 def _check(p: float, c: float) -> None:
@@ -56,7 +64,7 @@ def wilks_confidence(n: int, rank: int, coverage: float) -> float:
     """Confidence that the ``rank``-th largest of ``n`` runs bounds the ``coverage`` quantile (W1)."""
     if rank < 1 or rank > n:
         return 0.0
-    return float(stats.binom.sf(rank - 1, n, 1.0 - coverage))
+    return float(_binom().sf(rank - 1, n, 1.0 - coverage))
 
 
 def wilks_rank(n: int, coverage: float, confidence: float) -> int:
@@ -66,7 +74,7 @@ def wilks_rank(n: int, coverage: float, confidence: float) -> int:
     if n < 1:
         return 0
     # P(Y >= r) decreases with r: the largest r with P(Y >= r) >= C, Y ~ Binomial(n, 1 - p)
-    r = int(stats.binom.isf(confidence, n, 1.0 - coverage))  # ~ the (1 - C) quantile of Y
+    r = int(_binom().isf(confidence, n, 1.0 - coverage))  # ~ the (1 - C) quantile of Y
     r = max(min(r + 2, n), 0)
     while r > 0 and wilks_confidence(n, r, coverage) < confidence:
         r -= 1
@@ -121,7 +129,7 @@ def verdict(values, limit: float, sense: str, coverage: float, confidence: float
         bound = float(s * ordered[r - 1])
     if r >= 1 and k < r:
         v = MET
-    elif n and float(stats.binom.sf(k - 1, n, 1.0 - coverage)) <= 1.0 - confidence:
+    elif n and float(_binom().sf(k - 1, n, 1.0 - coverage)) <= 1.0 - confidence:
         v = FAILED  # P(Y >= k) <= 1 - C
     else:
         v = NOT_SHOWN

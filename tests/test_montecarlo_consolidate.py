@@ -46,3 +46,27 @@ def test_streamed_table_equals_the_in_memory_concatenation(tmp_path):
     assert f.schema_arrow.metadata[b"k"] == b"v"
     assert got.loc[got.run_id.isin([2, 3]), "flight.a"].isna().all()  # a part without flight columns
     assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # no temporary left
+
+
+def test_a_part_with_an_all_null_column_or_no_statistics(tmp_path):
+    """A chunk whose every message is None stores that column as arrow's null type, and a
+    part written without column statistics gives its first run id by reading the column:
+    the file is still the in-memory concatenation (the parts are conformed in arrow)."""
+    quiet = _part([2, 3])
+    quiet["message"] = None
+    parts = {"a.parquet": _part([4, 5]), "b.parquet": quiet, "c.parquet": _part([0, 1])}
+    for name, df in parts.items():
+        pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp_path / name,
+                       write_statistics=name != "a.parquet")
+    assert pq.read_schema(tmp_path / "b.parquet").field("message").type == pa.null()
+    assert pq.ParquetFile(tmp_path / "a.parquet").metadata.row_group(0).column(0).statistics is None
+    out = tmp_path / "runs.parquet"
+    write_runs([tmp_path / n for n in parts], out, FIXED, {}, row_group_rows=100)
+    got = pd.read_parquet(out)
+    ref = pd.concat(list(parts.values()), ignore_index=True)
+    ref = ref[list(FIXED) + ["flight.a", "flight.b"]].sort_values(["run_id", "model"], kind="stable").reset_index(drop=True)
+    ref["message"] = ref["message"].astype(got["message"].dtype)  # the concatenation's None made it object
+    pd.testing.assert_frame_equal(got, ref, check_exact=True)
+    assert list(got.run_id) == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
+    assert got.loc[got.run_id.isin([2, 3]), "message"].isna().all()
+    assert pq.read_schema(out).field("message").type == pa.string()

@@ -234,6 +234,26 @@ def discrete_schedule(model) -> list[dict]:
     return out
 
 
+#: autopilot schedules already built, by the id of the (frozen) vehicle model they belong to.
+#: A campaign chunk flies the same vehicles once per slosh model, and a schedule does not
+#: depend on the slosh model (the PD law's takes ~2 of the ~3 ms a vehicle's preparation costs). Each
+#: entry holds its model, so the id cannot be reused while the entry lives; oldest out first.
+_SCHEDULES: dict[int, tuple[object, list[dict]]] = {}
+_SCHEDULES_MAX = 512
+
+
+def _schedule_of(model) -> list[dict]:
+    """:func:`discrete_schedule` of ``model``, memoised on the model object (read-only)."""
+    hit = _SCHEDULES.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    sched = discrete_schedule(model)
+    if len(_SCHEDULES) >= _SCHEDULES_MAX:
+        del _SCHEDULES[next(iter(_SCHEDULES))]
+    _SCHEDULES[id(model)] = (model, sched)
+    return sched
+
+
 def _launch_frame(model):
     """Launch vertical U and downrange D (ECI = ECEF at t = 0) and the body attitude on the pad.
 
@@ -281,7 +301,7 @@ def compile_batch(vehicles: list[Vehicle], slosh_model: int) -> CompiledBatch:
         if v.tank_names != tanks:
             raise InputError(f"vehicles[{i}].tanks", f"a batch needs the same tanks {tanks}, got {v.tank_names}")
     models = [v.model for v in vehicles]
-    scheds = [discrete_schedule(m) for m in models]
+    scheds = [_schedule_of(m) for m in models]
     n = len(models)
     nt = len(tanks)
     NA = max(len(m.aero.mach) for m in models)

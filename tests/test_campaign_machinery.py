@@ -1,0 +1,171 @@
+"""The campaign machinery around the flights (issue 15): what the parent process does per
+chunk, the worker pool's hand-out, and the per-vehicle autopilot schedule a chunk's models
+share. Each shortcut is checked against the slow path it replaced."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import math
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pytest
+
+from delta_sim.vehicle import arrays
+from delta_sim.vehicle.loader import load_vehicle
+from montecarlo.executors import WorkerPool
+from montecarlo.runner import STATUS_OK, flagged_run_ids, is_flagged, row_columns, run_chunk, tabulate
+from montecarlo.schema import load_campaign
+from montecarlo.testing import FAKE_BACKEND
+
+DATA = Path(__file__).parent / "data" / "campaigns"
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("machinery")
+    shutil.copy(DATA / "fake_vehicle.yaml", tmp / "fake_vehicle.yaml")
+    shutil.copy(DATA / "fake_campaign.yaml", tmp / "c.yaml")
+    return load_campaign(tmp / "c.yaml", backend=FAKE_BACKEND)
+
+
+def _row_by_row(df):
+    return {int(r["run_id"]) for r in df.to_dict("records") if is_flagged(r)}
+
+
+def test_flagged_run_ids_agrees_with_is_flagged_row_by_row(campaign):
+    rows = run_chunk(campaign, [0, 1, 2, 3], FAKE_BACKEND).rows
+    assert flagged_run_ids(rows) == _row_by_row(rows)
+    clean = rows.copy()
+    for c in ("rotary", "unstable", "diverged"):
+        clean[c] = False
+    clean["status"] = STATUS_OK
+    assert flagged_run_ids(clean) == set() == _row_by_row(clean)
+    # each reason alone flags its run (one row of the pair is enough)
+    for col, value in (("rotary", True), ("unstable", True), ("diverged", True), ("status", "limits")):
+        df = clean.copy()
+        df.loc[df.index[3], col] = value
+        want = {int(df.loc[df.index[3], "run_id"])}
+        assert flagged_run_ids(df) == want == _row_by_row(df), col
+    assert flagged_run_ids(rows.iloc[:0]) == set()
+
+
+def test_the_pool_hands_out_the_next_chunk_before_the_caller_stores_one(campaign):
+    """While the parent stores a chunk (the caller's work between two results) the worker
+    already flies the next one: it was sent before the result was yielded."""
+    pool = WorkerPool(1)
+    chunks = [[0, 1], [2, 3], [4, 5]]
+    held_at_yield = []
+    got = []
+    for result in pool.run(campaign, chunks, FAKE_BACKEND):
+        held_at_yield.append([held for _, held in pool.procs.values()])
+        got.append(result.run_ids)
+    assert got == chunks
+    assert held_at_yield == [[[2, 3]], [[4, 5]], [None]]
+
+
+def test_a_vehicles_schedule_is_built_once_for_all_the_models_of_a_chunk():
+    veh = load_vehicle(ROOT / "vehicles" / "representative_booster.yaml")
+    arrays._SCHEDULES.clear()
+    first = arrays._schedule_of(veh.model)
+    assert arrays._schedule_of(veh.model) is first  # the same object: not rebuilt
+    ref = arrays.discrete_schedule(veh.model)
+    assert len(first) == len(ref) > 10
+    for a, b in zip(first, ref):
+        assert a["time_s"] == b["time_s"]
+        for k in "abcd":
+            assert np.array_equal(a[k], b[k])
+    # another model object (an equal copy: a dispersed draw is another object) is its own entry
+    other = load_vehicle(ROOT / "vehicles" / "representative_booster.yaml")
+    assert arrays._schedule_of(other.model) is not first
+    # a batch compiled from the memo equals one compiled from scratch, array for array
+    hit = arrays.compile_batch([veh, other], 1)
+    arrays._SCHEDULES.clear()
+    fresh = arrays.compile_batch([veh, other], 1)
+    for name in ("P", "ap_t", "ap_m"):
+        assert np.array_equal(getattr(hit, name), getattr(fresh, name)), name
+
+
+def test_the_schedule_memo_is_bounded(monkeypatch):
+    monkeypatch.setattr(arrays, "_SCHEDULES_MAX", 3)
+    arrays._SCHEDULES.clear()
+    veh = [load_vehicle(ROOT / "vehicles" / "representative_booster.yaml") for _ in range(5)]
+    for v in veh:
+        arrays._schedule_of(v.model)
+    assert len(arrays._SCHEDULES) == 3
+    assert [e[0] for e in arrays._SCHEDULES.values()] == [v.model for v in veh[2:]]  # oldest out first
+    arrays._SCHEDULES.clear()
+
+
+def _pids(pool):
+    return sorted(p.pid for p, _ in pool.procs.values())
+
+
+def test_the_pool_keeps_its_workers_between_the_runs_of_one_campaign(campaign, tmp_path):
+    """A stopping rule runs the pool once per segment: the same workers fly every segment;
+    another campaign gets fresh ones, and an interrupted run stops them."""
+    pool = WorkerPool(2)
+    try:
+        assert [r.run_ids for r in pool.run(campaign, [[0, 1], [2, 3]], FAKE_BACKEND)] in ([[0, 1], [2, 3]], [[2, 3], [0, 1]])
+        first = _pids(pool)
+        assert len(first) == 2 and all(p.is_alive() for p, _ in pool.procs.values())
+        assert [r.run_ids for r in pool.run(campaign, [[4, 5]], FAKE_BACKEND)] == [[4, 5]]
+        assert set(_pids(pool)) <= set(first)  # no worker was started for the second segment
+        shutil.copy(DATA / "fake_vehicle.yaml", tmp_path / "fake_vehicle.yaml")
+        shutil.copy(DATA / "fake_campaign.yaml", tmp_path / "c.yaml")
+        other = load_campaign(tmp_path / "c.yaml", backend=FAKE_BACKEND)
+        gen = pool.run(other, [[0, 1], [2, 3], [4, 5]], FAKE_BACKEND)
+        next(gen)
+        assert not set(_pids(pool)) & set(first)  # the other campaign's workers are new
+        gen.close()  # interrupted: its workers are stopped
+        assert pool.procs == {}
+    finally:
+        pool.close()
+
+
+def _tabulate_by_pandas(campaign, rows):
+    """The table as it was built before (a DataFrame of the row dicts, then a pandas
+    ``astype`` per column): the oracle of :func:`tabulate`."""
+    fixed = row_columns(campaign)
+    extra = sorted({k for r in rows for k in r} - set(fixed))
+    df = pd.DataFrame(rows, columns=list(fixed) + extra)
+    for c, dt in fixed.items():
+        if dt == "string":
+            df[c] = df[c].map(lambda v: None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)).astype(object)
+        else:
+            df[c] = df[c].astype(dt)
+    for c in extra:
+        df[c] = df[c].astype("float64")
+    return df
+
+
+def test_tabulate_equals_the_dataframe_of_dicts(campaign, monkeypatch):
+    import montecarlo.runner as runner
+
+    seen = {}
+    monkeypatch.setattr(runner, "tabulate", lambda c, rows: seen.setdefault("rows", rows) and tabulate(c, rows))
+    run_chunk(campaign, [0, 1, 2], FAKE_BACKEND)
+    rows = [dict(r) for r in seen["rows"]]
+    assert len(rows) == 6 and any(k.startswith("flight.") for k in rows[0])
+    # missing values of every kind: a key absent, None and NaN in strings and numbers
+    flight = sorted(k for k in rows[0] if k.startswith("flight."))[0]
+    del rows[0][flight]
+    rows[1]["message"] = None
+    rows[2]["message"] = math.nan
+    rows[3][flight] = None
+    del rows[4]["status"]
+    del rows[5]["rotary"]
+    for case in (rows, seen["rows"], []):
+        got, want = tabulate(campaign, case), _tabulate_by_pandas(campaign, case)
+        pd.testing.assert_frame_equal(got, want, check_exact=True)
+        # and the part file written from it: the same arrow table, pandas metadata included
+        assert pa.Table.from_pandas(got, preserve_index=False).equals(
+            pa.Table.from_pandas(want, preserve_index=False), check_metadata=True)
+    got = tabulate(campaign, rows)
+    assert got.loc[1, "message"] is None and got.loc[2, "message"] is None and got.loc[4, "status"] is None
+    assert math.isnan(got.loc[0, flight]) and math.isnan(got.loc[3, flight])
+    assert got["model"].dtype == object and got["run_id"].dtype == np.int64
