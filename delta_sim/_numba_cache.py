@@ -34,6 +34,12 @@ COMPILE_MODULES = ("_jit.py",)
 STAMP = "delta_sim_sources.sha1"
 
 
+#: This package's directory as numba sees its modules: the absolute path, symbolic links kept
+#: (numba names a module's cache directory after ``os.path.abspath`` of its file; a resolved
+#: path would name another directory when the checkout is reached through a link)
+_PKG = Path(os.path.dirname(os.path.abspath(__file__)))
+
+
 def numba_cache_root() -> str:
     """numba's ``NUMBA_CACHE_DIR`` setting ('' when unset), as numba itself read it."""
     from numba.core import config
@@ -74,7 +80,7 @@ def drop_stale_caches(pkg: Path | None = None, cache_root: str | None = None) ->
     ``cache_root``: numba's ``NUMBA_CACHE_DIR`` (default: numba's setting). Returns True
     when some cache directory was out of date (or had no stamp yet).
     """
-    pkg = Path(__file__).resolve().parent if pkg is None else Path(pkg)
+    pkg = _PKG if pkg is None else Path(pkg)
     root = numba_cache_root() if cache_root is None else cache_root
     digest = sources_digest(pkg)
     stale = False
@@ -89,7 +95,7 @@ def drop_stale_caches_of(source_dir: Path, cache_root: str | None = None) -> boo
     its modules' caches are deleted when this package's compiled sources changed since they
     were written. Returns True when they were out of date."""
     root = numba_cache_root() if cache_root is None else cache_root
-    return _drop_if_stale(Path(source_dir), sources_digest(Path(__file__).resolve().parent), root)
+    return _drop_if_stale(Path(source_dir), sources_digest(_PKG), root)
 
 
 def _drop_if_stale(src: Path, digest: str, root: str) -> bool:

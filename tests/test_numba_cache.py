@@ -63,7 +63,7 @@ def test_a_test_directorys_caches_follow_the_package_sources(tmp_path, monkeypat
     import delta_sim._numba_cache as nc
 
     pkg = _fake_package(tmp_path)
-    monkeypatch.setattr(nc, "__file__", str(pkg / "_numba_cache.py"))
+    monkeypatch.setattr(nc, "_PKG", pkg)
     tests = tmp_path / "tests"
     tests.mkdir()
     (tests / "test_loop.py").write_text("x = 1\n")
@@ -164,3 +164,32 @@ def test_importing_delta_sim_leaves_numba_unpatched(tmp_path):
     assert int(n) > 200  # numba's typing, dispatch and caching classes were all looked at
     assert detects == "True"
     assert changed.strip() == "[]"
+
+
+_THROUGH_A_LINK = textwrap.dedent("""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, sys.argv[1])
+    import delta_sim._jit  # noqa: F401  (runs the cache guard)
+    import delta_sim._numba_cache as nc
+    from delta_sim.slosh import models
+    models.model_stiffness(models.BAUER, 4.0, 9.8)  # numba writes this module's cache
+    print(Path(nc.__file__).parent == Path(sys.argv[1]) / "delta_sim")
+    print(sorted(str(p.relative_to(nc.numba_cache_root())) for p in Path(nc.numba_cache_root()).glob("slosh_*/*")
+                 if p.name == nc.STAMP or p.name.startswith("models.model_stiffness")) != [])
+    here = nc.cache_dir(Path(sys.argv[1]) / "delta_sim" / "slosh", nc.numba_cache_root())
+    print((here / nc.STAMP).is_file(), any(here.glob("models.model_stiffness*.nbi")))
+""")
+
+
+def test_the_guard_stamps_the_directory_numba_uses_through_a_symlinked_checkout(tmp_path):
+    """A checkout reached through a symbolic link, with NUMBA_CACHE_DIR: numba names the cache
+    directory after the link's path (abspath), so the guard must too (it resolved the link,
+    and so watched a directory numba never used)."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "delta_sim").symlink_to(ROOT / "delta_sim", target_is_directory=True)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONDONTWRITEBYTECODE="1")
+    out = subprocess.run([sys.executable, "-c", _THROUGH_A_LINK, str(site)], env=env, cwd=tmp_path,
+                         check=True, capture_output=True, text=True)
+    assert out.stdout.split() == ["True", "True", "True", "True"], out.stdout + out.stderr
