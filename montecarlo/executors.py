@@ -104,9 +104,12 @@ def _death(exitcode: int | None) -> str:
 class WorkerPool:
     """``workers`` spawned processes, one chunk at a time each, replaced when they die.
 
-    Chunks are handed out in order; results are yielded as they complete. A chunk's
+    Chunks are handed out in order; results are yielded as they complete, a worker being
+    sent its next chunk as its result arrives (before the caller stores it). A chunk's
     attempts are counted per worker death (see the module docstring for what happens
-    after ``MAX_ATTEMPTS``). The results never depend on which worker flew a chunk.
+    after ``MAX_ATTEMPTS``): a worker that dies right after sending a result is charged to
+    the chunk it was sent next, which is flown again on a fresh worker. The results never
+    depend on which worker flew a chunk.
     """
 
     def __init__(self, workers: int):
@@ -170,18 +173,23 @@ class WorkerPool:
                     if kind == "error":
                         raise ChunkError(f"a chunk failed in a worker process:\n{payload}")
                     # the next chunk goes out before the caller stores this one: the worker
-                    # flies while the parent writes (storing a chunk took ~5 % of its flight time)
-                    self._hand_out(queue, busy, campaign, backend)
+                    # flies while the parent writes (storing a chunk took ~5 % of its flight
+                    # time). Only to a worker that is up: starting one can fail, and this
+                    # result must reach the caller first (replacements start at the loop's top)
+                    self._hand_out(queue, busy, campaign, backend, start=False)
                     yield payload
             completed = True
         finally:
             if not completed:
                 self.close()
 
-    def _hand_out(self, queue, busy, campaign, backend) -> None:
-        """Send queued chunks to idle workers (starting workers up to ``workers``)."""
+    def _hand_out(self, queue, busy, campaign, backend, start: bool = True) -> None:
+        """Send queued chunks to idle workers (and, with ``start``, start workers up to
+        ``workers``)."""
         while queue and len(busy) < self.workers:
             idle = [c for c, (_, held) in self.procs.items() if held is None]
+            if not idle and not start:
+                return
             conn = idle[0] if idle else self._start(campaign, backend)
             task = queue.popleft()
             try:

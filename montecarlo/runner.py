@@ -282,7 +282,8 @@ def run_chunk(campaign, run_ids: list[int], backend=None, keep_flights: bool = F
 
     t0 = time.perf_counter()
     keep = spec.output.keep_histories
-    flagged_runs = {r["run_id"] for r in rows if is_flagged(r)}
+    df = tabulate(campaign, rows)
+    flagged_runs = flagged_run_ids(df)
     histories: dict[str, pa.Table] = {}
     if keep != "none":
         for model, (ids, results) in flown.items():
@@ -293,7 +294,6 @@ def run_chunk(campaign, run_ids: list[int], backend=None, keep_flights: bool = F
             table = _history_table([p[0] for p in pairs], [p[1] for p in pairs], step, spec.output.history_channels)
             if table is not None and table.num_rows:
                 histories[model] = table
-    df = tabulate(campaign, rows)
     timings["tables_s"] += time.perf_counter() - t0
     return ChunkResult(
         run_ids=list(run_ids),

@@ -90,14 +90,22 @@ def test_a_vehicles_schedule_is_built_once_for_all_the_models_of_a_chunk():
         assert np.array_equal(getattr(hit, name), getattr(fresh, name)), name
 
 
-def test_the_schedule_memo_is_bounded(monkeypatch):
-    monkeypatch.setattr(arrays, "_SCHEDULES_MAX", 3)
+def test_the_schedule_memo_keeps_the_last_batch(monkeypatch):
+    monkeypatch.setattr(arrays, "_SCHEDULES_MIN", 3)
     arrays._SCHEDULES.clear()
     veh = [load_vehicle(ROOT / "vehicles" / "representative_booster.yaml") for _ in range(5)]
     for v in veh:
         arrays._schedule_of(v.model)
     assert len(arrays._SCHEDULES) == 3
     assert [e[0] for e in arrays._SCHEDULES.values()] == [v.model for v in veh[2:]]  # oldest out first
+    # a batch larger than the minimum: all of it is kept, so its next slosh model hits
+    arrays._SCHEDULES.clear()
+    arrays.compile_batch(veh, 1)
+    assert [e[0] for e in arrays._SCHEDULES.values()] == [v.model for v in veh]
+    kept = [e[1] for e in arrays._SCHEDULES.values()]
+    arrays.compile_batch(veh, 2)
+    assert [e[1] for e in arrays._SCHEDULES.values()] == kept and all(
+        a is b for a, b in zip(kept, (arrays._SCHEDULES[id(v.model)][1] for v in veh)))
     arrays._SCHEDULES.clear()
 
 
@@ -169,3 +177,35 @@ def test_tabulate_equals_the_dataframe_of_dicts(campaign, monkeypatch):
     assert got.loc[1, "message"] is None and got.loc[2, "message"] is None and got.loc[4, "status"] is None
     assert math.isnan(got.loc[0, flight]) and math.isnan(got.loc[3, flight])
     assert got["model"].dtype == object and got["run_id"].dtype == np.int64
+
+
+def test_a_mixed_choice_reads_the_same_whatever_the_chunking(tmp_path):
+    """A choice of numbers and a word (``zeta_t: [0, 0.002, smooth_wall]``) is a string
+    column. The DataFrame of dicts turned the int 0 into 0.0 in a chunk that drew no word, so
+    the same draw read '0.0' or '0' by chunking; column by column it is str(value) always."""
+    shutil.copy(DATA / "fake_vehicle.yaml", tmp_path / "fake_vehicle.yaml")
+    text = (DATA / "fake_campaign.yaml").read_text()
+    old = """  - path: tanks.hutton.zeta_t
+    dist: truncnormal
+    mean: 0.00184
+    std: 0.0005
+    low: 0.0005
+    high: 0.004
+"""
+    assert old in text
+    text = text.replace(old, """  - path: tanks.hutton.zeta_t
+    dist: choice
+    values: [0, 0.002, smooth_wall]
+""")
+    (tmp_path / "c.yaml").write_text(text)
+    c = load_campaign(tmp_path / "c.yaml", backend=FAKE_BACKEND)
+    col = "tanks.hutton.zeta_t"
+    assert row_columns(c)[col] == "string"
+    whole = run_chunk(c, list(range(12)), FAKE_BACKEND).rows
+    values = set(whole[col])
+    assert {"0", "0.002", "smooth_wall"} <= values and "0.0" not in values
+    # a chunk that draws 0 and 0.002 but no word (the old table read 0 as '0.0' there)
+    first = {v: int(whole.run_id[whole[col] == v].iloc[0]) for v in ("0", "0.002")}
+    pair = run_chunk(c, sorted(first.values()), FAKE_BACKEND).rows
+    for v, r in first.items():
+        assert set(pair.loc[pair.run_id == r, col]) == {v}

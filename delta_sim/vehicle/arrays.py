@@ -27,6 +27,7 @@ burn (:func:`pd_schedule`) in the same discrete form. See docs/vehicle.md.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -236,21 +237,28 @@ def discrete_schedule(model) -> list[dict]:
 
 #: autopilot schedules already built, by the id of the (frozen) vehicle model they belong to.
 #: A campaign chunk flies the same vehicles once per slosh model, and a schedule does not
-#: depend on the slosh model (the PD law's takes ~2 of the ~3 ms a vehicle's preparation costs). Each
-#: entry holds its model, so the id cannot be reused while the entry lives; oldest out first.
+#: depend on the slosh model (the PD law's takes ~2 of the ~3 ms a vehicle's preparation
+#: costs). Each entry holds its model (so the id cannot be reused while the entry lives) and
+#: with it the model's memory (~0.2 MB with a designed autopilot): the memo keeps the last
+#: batch's vehicles, at least ``_SCHEDULES_MIN`` of them; oldest out first; a lock for
+#: threaded Dask workers.
 _SCHEDULES: dict[int, tuple[object, list[dict]]] = {}
-_SCHEDULES_MAX = 512
+_SCHEDULES_MIN = 16
+_SCHEDULES_LOCK = threading.Lock()
 
 
-def _schedule_of(model) -> list[dict]:
-    """:func:`discrete_schedule` of ``model``, memoised on the model object (read-only)."""
-    hit = _SCHEDULES.get(id(model))
+def _schedule_of(model, keep: int = 0) -> list[dict]:
+    """:func:`discrete_schedule` of ``model``, memoised on the model object (read-only);
+    the memo keeps at most ``max(keep, _SCHEDULES_MIN)`` entries."""
+    with _SCHEDULES_LOCK:
+        hit = _SCHEDULES.get(id(model))
     if hit is not None and hit[0] is model:
         return hit[1]
     sched = discrete_schedule(model)
-    if len(_SCHEDULES) >= _SCHEDULES_MAX:
-        del _SCHEDULES[next(iter(_SCHEDULES))]
-    _SCHEDULES[id(model)] = (model, sched)
+    with _SCHEDULES_LOCK:
+        _SCHEDULES[id(model)] = (model, sched)
+        while len(_SCHEDULES) > max(keep, _SCHEDULES_MIN):
+            del _SCHEDULES[next(iter(_SCHEDULES))]
     return sched
 
 
@@ -301,7 +309,7 @@ def compile_batch(vehicles: list[Vehicle], slosh_model: int) -> CompiledBatch:
         if v.tank_names != tanks:
             raise InputError(f"vehicles[{i}].tanks", f"a batch needs the same tanks {tanks}, got {v.tank_names}")
     models = [v.model for v in vehicles]
-    scheds = [_schedule_of(m) for m in models]
+    scheds = [_schedule_of(m, keep=len(models)) for m in models]
     n = len(models)
     nt = len(tanks)
     NA = max(len(m.aero.mach) for m in models)
