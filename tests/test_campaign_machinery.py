@@ -123,6 +123,12 @@ def test_the_pool_keeps_its_workers_between_the_runs_of_one_campaign(campaign, t
         assert len(first) == 2 and all(p.is_alive() for p, _ in pool.procs.values())
         assert [r.run_ids for r in pool.run(campaign, [[4, 5]], FAKE_BACKEND)] == [[4, 5]]
         assert set(_pids(pool)) <= set(first)  # no worker was started for the second segment
+        from montecarlo.testing import FakeBackend
+
+        assert [r.run_ids for r in pool.run(campaign, [[0, 1]], FakeBackend())] == [[0, 1]]
+        second = _pids(pool)
+        assert not set(second) & set(first)  # another backend object: new workers
+        first = second
         shutil.copy(DATA / "fake_vehicle.yaml", tmp_path / "fake_vehicle.yaml")
         shutil.copy(DATA / "fake_campaign.yaml", tmp_path / "c.yaml")
         other = load_campaign(tmp_path / "c.yaml", backend=FAKE_BACKEND)

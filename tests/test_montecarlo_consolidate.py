@@ -70,3 +70,21 @@ def test_a_part_with_an_all_null_column_or_no_statistics(tmp_path):
     assert list(got.run_id) == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
     assert got.loc[got.run_id.isin([2, 3]), "message"].isna().all()
     assert pq.read_schema(out).field("message").type == pa.string()
+
+
+def test_the_file_keeps_pandas_metadata_for_every_column(tmp_path):
+    """runs.parquet's schema carries pandas' metadata (what read_parquet restores dtypes and
+    the column order from), derived from the first part and naming every column of the file,
+    beside the campaign's own keys."""
+    parts = {"p1.parquet": _part([2, 3], flight=False), "p0.parquet": _part([0, 1])}
+    for name, df in parts.items():
+        pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp_path / name)
+    out = tmp_path / "runs.parquet"
+    write_runs([tmp_path / n for n in parts], out, FIXED, {b"k": b"v"})
+    schema = pq.read_schema(out)
+    meta = schema.pandas_metadata
+    assert meta is not None and schema.metadata[b"k"] == b"v"
+    assert [c["name"] for c in meta["columns"]] == schema.names == list(FIXED) + ["flight.a", "flight.b"]
+    types = {c["name"]: c["pandas_type"] for c in meta["columns"]}
+    assert types["run_id"] == "int64" and types["lox.rotary"] == "bool" and types["flight.a"] == "float64"
+    assert meta["index_columns"] == []
