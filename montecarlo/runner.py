@@ -88,7 +88,9 @@ def tabulate(campaign, rows: list[dict]) -> pd.DataFrame:
 
     Built column by column with numpy (the DataFrame of dicts and a pandas ``astype`` per
     column cost ~15 ms a chunk); the same frame, value for value and dtype for dtype
-    (tests/test_campaign_machinery.py)."""
+    (tests/test_campaign_machinery.py), but for a choice of numbers and words: its numbers
+    read ``str(value)`` whatever else the chunk drew (the DataFrame of dicts read the int 0 as
+    '0.0' in a chunk with floats and no word, so a row depended on its chunk)."""
     fixed = row_columns(campaign)
     extra = sorted({k for r in rows for k in r} - set(fixed))
     cols = {}
