@@ -166,5 +166,6 @@ def _fly_chunks(store, campaign, out_dir, pool, backend, progress, abort_after_c
     finally:
         if bar is not None:
             bar.close()
+    pool.release()  # the workers exit while the table is consolidated
     store.consolidate(campaign)
     return CampaignSummary(str(out_dir), flown, flight_s, chunk_s, tuple(store.repaired))

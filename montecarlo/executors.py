@@ -119,6 +119,7 @@ class WorkerPool:
         self.ready: dict = {}  # conn -> whether the worker has loaded the campaign
         self.start_failures = 0  # workers in a row that died before they were ready
         self.loaded = None  # (campaign, backend) the workers were started with
+        self.leaving: list = []  # (process, conn) of released workers, not yet reaped
 
     #: workers in a row that may die before they are ready (a broken environment, not a chunk)
     MAX_START_FAILURES = 3
@@ -240,6 +241,19 @@ class WorkerPool:
             proc.kill()
         proc.join(5)
 
+    def release(self) -> None:
+        """Ask the idle workers to exit, without waiting for them (the campaign consolidates
+        its table meanwhile; :meth:`close` reaps them). A later :meth:`run` starts new ones."""
+        for conn, (proc, held) in list(self.procs.items()):
+            if held is None:
+                try:
+                    conn.send(None)
+                except OSError:
+                    pass
+                del self.procs[conn]
+                self.ready.pop(conn, None)
+                self.leaving.append((proc, conn))
+
     def close(self) -> None:
         """Stop every worker: idle ones are asked to exit, busy ones (an interruption) killed."""
         for conn, (proc, held) in list(self.procs.items()):
@@ -249,8 +263,9 @@ class WorkerPool:
                 except OSError:
                     pass
         deadline = time.monotonic() + 5.0
-        for conn, (proc, held) in list(self.procs.items()):
-            if held is None:
+        stopping = [(proc, conn, held is None) for conn, (proc, held) in self.procs.items()]
+        for proc, conn, asked in stopping + [(proc, conn, True) for proc, conn in self.leaving]:
+            if asked:
                 proc.join(max(deadline - time.monotonic(), 0.0))
             if proc.is_alive():
                 proc.kill()
@@ -258,6 +273,7 @@ class WorkerPool:
             conn.close()
         self.procs.clear()
         self.ready.clear()
+        self.leaving.clear()
 
 
 def _identity(x):
@@ -365,6 +381,9 @@ class DaskExecutor:
             except Exception:  # noqa: BLE001 - the scheduler may be gone
                 pass
 
+    def release(self) -> None:
+        """No chunk left to fly; the cluster is closed by :meth:`close`."""
+
     def close(self) -> None:
         try:
             self.client.close()
@@ -388,6 +407,11 @@ class LocalExecutor:
         if self.pool is None:
             return run_serial(campaign, chunks, backend)
         return self.pool.run(campaign, chunks, backend)
+
+    def release(self) -> None:
+        """No chunk left to fly: let the workers go (see :meth:`WorkerPool.release`)."""
+        if self.pool is not None:
+            self.pool.release()
 
     def close(self) -> None:
         if self.pool is not None:

@@ -215,3 +215,26 @@ def test_a_mixed_choice_reads_the_same_whatever_the_chunking(tmp_path):
     pair = run_chunk(c, sorted(first.values()), FAKE_BACKEND).rows
     for v, r in first.items():
         assert set(pair.loc[pair.run_id == r, col]) == {v}
+
+
+def test_released_workers_exit_on_their_own_while_the_caller_goes_on(campaign):
+    """The campaign releases its workers before consolidating its table: they exit by
+    themselves meanwhile (normally), close() only reaps them, and a later run starts anew."""
+    import time
+
+    pool = WorkerPool(2)
+    try:
+        assert len(list(pool.run(campaign, [[0, 1], [2, 3]], FAKE_BACKEND))) == 2
+        procs = [p for p, _ in pool.procs.values()]
+        assert len(procs) == 2
+        pool.release()
+        assert pool.procs == {} and len(pool.leaving) == 2
+        deadline = time.monotonic() + 20.0
+        while any(p.is_alive() for p in procs) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert [p.exitcode for p in procs] == [0, 0]  # exited, not killed, before any close
+        assert [r.run_ids for r in pool.run(campaign, [[4, 5]], FAKE_BACKEND)] == [[4, 5]]
+        assert not {p.pid for p, _ in pool.procs.values()} & {p.pid for p in procs}
+    finally:
+        pool.close()
+    assert pool.procs == {} and pool.leaving == []
