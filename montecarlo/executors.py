@@ -255,16 +255,12 @@ class WorkerPool:
                 self.leaving.append((proc, conn))
 
     def close(self) -> None:
-        """Stop every worker: idle ones are asked to exit, busy ones (an interruption) killed."""
-        for conn, (proc, held) in list(self.procs.items()):
-            if held is None:
-                try:
-                    conn.send(None)
-                except OSError:
-                    pass
+        """Stop every worker: idle ones are asked to exit (:meth:`release`) and reaped, busy
+        ones (an interruption) killed."""
+        self.release()
         deadline = time.monotonic() + 5.0
-        stopping = [(proc, conn, held is None) for conn, (proc, held) in self.procs.items()]
-        for proc, conn, asked in stopping + [(proc, conn, True) for proc, conn in self.leaving]:
+        busy = [(proc, conn, False) for conn, (proc, _) in self.procs.items()]
+        for proc, conn, asked in busy + [(proc, conn, True) for proc, conn in self.leaving]:
             if asked:
                 proc.join(max(deadline - time.monotonic(), 0.0))
             if proc.is_alive():
