@@ -140,7 +140,7 @@ class WorkerPool:
         completed (a campaign with a stopping rule runs once per segment: restarting them
         cost ~2 s each time) unless the next run is another campaign's; an interrupted
         run (an exception, or the caller closing this generator) stops them."""
-        if self.procs and self.loaded is not None and (self.loaded[0] is not campaign or self.loaded[1] is not backend):
+        if self.procs and (self.loaded[0] is not campaign or self.loaded[1] is not backend):
             self.close()  # the workers hold another campaign
         self.loaded = (campaign, backend)
         queue = collections.deque((list(ids), 0, True) for ids in chunks)  # ids, deaths, whole chunk
@@ -258,11 +258,13 @@ class WorkerPool:
         """Stop every worker: idle ones are asked to exit (:meth:`release`) and reaped, busy
         ones (an interruption) killed."""
         self.release()
+        for conn, (proc, _) in self.procs.items():  # still busy: an interruption
+            proc.kill()
+            proc.join(5)
+            conn.close()
         deadline = time.monotonic() + 5.0
-        busy = [(proc, conn, False) for conn, (proc, _) in self.procs.items()]
-        for proc, conn, asked in busy + [(proc, conn, True) for proc, conn in self.leaving]:
-            if asked:
-                proc.join(max(deadline - time.monotonic(), 0.0))
+        for proc, conn in self.leaving:  # asked to exit: given until the deadline
+            proc.join(max(deadline - time.monotonic(), 0.0))
             if proc.is_alive():
                 proc.kill()
                 proc.join(5)

@@ -172,13 +172,10 @@ def _nonfinite_time(result) -> float:
     return float(t[-1]) if len(t) else math.nan
 
 
-def is_flagged(row: dict) -> bool:
-    return bool(row["rotary"] or row["unstable"] or row["diverged"] or row["status"] != STATUS_OK)
-
-
 def flagged_run_ids(rows: pd.DataFrame) -> set[int]:
-    """The run ids of a results table with a row :func:`is_flagged` (column-wise: the
-    parent process counts each chunk's, and a row-by-row pass cost ~25 ms a chunk)."""
+    """The run ids of a results table with a flagged row: rotary, unstable or diverged, or a
+    status other than ok (column-wise: the parent process counts each chunk's, and a
+    row-by-row pass cost ~25 ms a chunk)."""
     if not len(rows):
         return set()
     mask = (rows["rotary"].to_numpy(dtype=bool) | rows["unstable"].to_numpy(dtype=bool)

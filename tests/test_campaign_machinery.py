@@ -17,7 +17,7 @@ import pytest
 from delta_sim.vehicle import arrays
 from delta_sim.vehicle.loader import load_vehicle
 from montecarlo.executors import WorkerPool
-from montecarlo.runner import STATUS_OK, flagged_run_ids, is_flagged, row_columns, run_chunk, tabulate
+from montecarlo.runner import STATUS_OK, flagged_run_ids, row_columns, run_chunk, tabulate
 from montecarlo.schema import load_campaign
 from montecarlo.testing import FAKE_BACKEND
 
@@ -33,11 +33,16 @@ def campaign(tmp_path_factory):
     return load_campaign(tmp / "c.yaml", backend=FAKE_BACKEND)
 
 
+def _is_flagged(row: dict) -> bool:
+    """The row-by-row definition the parent used before (the oracle of flagged_run_ids)."""
+    return bool(row["rotary"] or row["unstable"] or row["diverged"] or row["status"] != STATUS_OK)
+
+
 def _row_by_row(df):
-    return {int(r["run_id"]) for r in df.to_dict("records") if is_flagged(r)}
+    return {int(r["run_id"]) for r in df.to_dict("records") if _is_flagged(r)}
 
 
-def test_flagged_run_ids_agrees_with_is_flagged_row_by_row(campaign):
+def test_flagged_run_ids_agrees_with_the_row_by_row_definition(campaign):
     rows = run_chunk(campaign, [0, 1, 2, 3], FAKE_BACKEND).rows
     assert flagged_run_ids(rows) == _row_by_row(rows)
     clean = rows.copy()
