@@ -9,7 +9,11 @@ Commands (each a fresh process, ``delta-sim`` as installed, else ``python -m del
   burnout, about 159 s of flight);
 * ``delta-sim tank --radius 1.83 --fill-height 10 --accel 9.80665 --json``;
 * ``delta-sim replay DIR --run 0 --json``, DIR a tiny campaign (2 draws of
-  configs/quickstart.yaml, 30 s flights) made in a temporary folder before the timing.
+  configs/quickstart.yaml, 30 s flights) made in a temporary folder before the timing;
+* the **numba floor**: a fresh Python process that loads one trivial cached numba function
+  (``x + 1.0``) and calls it. Every command above pays this start-up (numba's import, its
+  target's initialisation and, through numba's BLAS check, scipy.linalg's import), which this
+  package cannot shorten without patching numba; ``warm - floor`` is the part that is ours.
 
 **Cold**: empty numba cache (``NUMBA_CACHE_DIR``) and empty design cache
 (``DELTA_SIM_CACHE_DIR``), both new temporary folders, so the checkout's and the user's
@@ -43,6 +47,17 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _perfref import build_c_reference, c_flight_s  # noqa: E402
 
 VEHICLE = ROOT / "vehicles" / "representative_booster.yaml"
+
+FLOOR_SCRIPT = """from numba import njit
+
+
+@njit(cache=True)
+def f(x):
+    return x + 1.0
+
+
+print(f(1.0))
+"""
 
 
 def delta_sim_cmd() -> list[str]:
@@ -105,10 +120,13 @@ def main(argv=None) -> int:
         setup = tmp / "setup"
         env0 = env_with(NUMBA_CACHE_DIR=str(setup / "numba"), DELTA_SIM_CACHE_DIR=str(setup / "design"))
         camp = tiny_campaign(tmp, env0)
+        floor = tmp / "numba_floor.py"
+        floor.write_text(FLOOR_SCRIPT)
         commands = {
             "fly --json": [*ds, "fly", str(VEHICLE), "--json"],
             "tank --json": [*ds, "tank", "--radius", "1.83", "--fill-height", "10", "--accel", "9.80665", "--json"],
             "replay --json": [*ds, "replay", str(camp), "--run", "0", "--json"],
+            "numba floor": [sys.executable, str(floor)],
         }
         for name in commands:
             for k in ("cold_wall_s", "cold_cpu_s", "warm_wall_s", "warm_cpu_s"):
@@ -148,6 +166,8 @@ def main(argv=None) -> int:
         warm, warm_c = med[f"{name} warm_wall_s"], med[f"{name} warm_cpu_s"]
         print(f"  {name:15s}  {cold:11.2f} ({cold_c:5.2f})   {warm:11.2f} ({warm_c:5.2f})   "
               f"{warm / med['c_process_wall_s']:10.1f}", file=err)
+    fl = med["numba floor warm_wall_s"]
+    print(f"  warm fly - numba floor: {med['fly --json warm_wall_s'] - fl:.2f} s (ours); the floor {fl:.2f} s", file=err)
     print("targets (issue 15): warm fly < 1 s wall, cold fly < 10 s wall", file=err)
     return 0
 

@@ -142,3 +142,20 @@ def test_pd_gains_follow_rigid_body(booster):
         assert kp * g == pytest.approx(pd.bandwidth_rad_s**2, rel=1e-12)
         assert kd * g == pytest.approx(2 * pd.damping_ratio * pd.bandwidth_rad_s, rel=1e-12)
         assert np.all(pt["d"][:, 1:3][2] == 0.0)  # roll torque does not read pitch/yaw errors
+
+
+def test_vehicle_yaml_loader_matches_pure_python():
+    """The vehicle loader's YAML parser (libyaml's, where PyYAML has it) builds the mapping
+    PyYAML's pure-Python SafeLoader builds, for every bundled vehicle and campaign file."""
+    import yaml
+
+    from delta_sim.vehicle import loader
+
+    root = Path(__file__).resolve().parents[1]
+    files = sorted((root / "vehicles").glob("*.yaml")) + sorted((root / "configs").glob("*.yaml"))
+    assert len(files) > 5
+    for f in files:
+        text = f.read_text()
+        assert yaml.load(text, Loader=loader._SAFE_LOADER) == yaml.load(text, Loader=yaml.SafeLoader), f.name
+    if yaml.__with_libyaml__:
+        assert loader._SAFE_LOADER is yaml.CSafeLoader

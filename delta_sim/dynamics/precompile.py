@@ -26,7 +26,6 @@ threaded process can copy locks other threads hold); not inside a worker process
 from __future__ import annotations
 
 import atexit
-import multiprocessing
 import os
 import signal
 import sys
@@ -103,7 +102,14 @@ def _parallel_allowed() -> bool:
             and not _numba_config.DISABLE_JIT
             and sys.platform.startswith("linux")  # fork after LLVM and numba are loaded: Linux only
             and threading.active_count() == 1
-            and multiprocessing.parent_process() is None)
+            and _not_a_child())
+
+
+def _not_a_child() -> bool:
+    # multiprocessing imported here, on the cold path only: ~90 ms of a warm command's start
+    import multiprocessing
+
+    return multiprocessing.parent_process() is None
 
 
 def start() -> bool:

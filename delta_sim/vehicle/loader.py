@@ -20,6 +20,11 @@ from pydantic import ValidationError
 from delta_sim.errors import InputError, read_text_file
 from delta_sim.vehicle.schema import VehicleModel
 
+#: libyaml's parser with PyYAML's safe constructor and resolver where PyYAML was built with
+#: it (the same mappings, tests/test_vehicle_schema.py; ~25 ms less of a warm ``fly``), else
+#: the pure-Python SafeLoader
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 _LEADING_FIELD = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*): (.*)$", re.S)
 
 
@@ -110,7 +115,7 @@ def load_vehicle(path: str | Path) -> Vehicle:
         raise FileNotFoundError(2, "no such file", str(p))
     text = read_text_file(p, str(p), "vehicle file")  # a directory, binary or unreadable file
     try:
-        mapping: Any = yaml.safe_load(text)
+        mapping: Any = yaml.load(text, Loader=_SAFE_LOADER)  # noqa: S506 - a safe loader
     except yaml.YAMLError as exc:
         raise InputError(str(p), f"not valid YAML: {str(exc).splitlines()[0]}") from None
     return Vehicle.from_mapping(mapping, source=str(p))
