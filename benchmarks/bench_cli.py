@@ -67,9 +67,14 @@ def delta_sim_cmd() -> list[str]:
 
 def env_with(**kw) -> dict:
     """This process's environment, this checkout first on ``PYTHONPATH`` (the code timed is
-    the checkout's, whatever the installed ``delta-sim`` points at), plus ``kw``."""
+    the checkout's, whatever the installed ``delta-sim`` points at), plus ``kw``, without
+    ``PYTHONDONTWRITEBYTECODE``: a warm command reads its modules' bytecode from
+    ``__pycache__`` as an installed package's do (with it set, every run compiles ~40 of
+    this package's modules from source: ~0.09 s of a warm ``fly``)."""
     pp = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
-    return dict(os.environ, PYTHONPATH=pp, **kw)
+    env = dict(os.environ, PYTHONPATH=pp, **kw)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
 
 
 def timed(cmd: list[str], env: dict) -> tuple[float, float]:
