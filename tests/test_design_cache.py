@@ -183,11 +183,13 @@ def test_epsilon_1_is_the_first_bessel_root_to_the_bit():
 
 def test_warm_fly_imports_no_design_plotting_or_table_libraries(tmp_path):
     """With the design cached, ``delta-sim fly --json`` loads neither python-control nor
-    matplotlib, pandas, pyarrow or scipy.special (what made a warm start 2.5-3.4 s)."""
+    matplotlib, pandas, pyarrow or scipy.special (what made a warm start 2.5-3.4 s), nor
+    multiprocessing (only a cold compilation forks: ~90 ms)."""
     code = ("import sys, json\n"
             "from delta_sim.cli import main\n"
             f"rc = main(['fly', {str(BOOSTER)!r}, '--json', '--duration', '2'])\n"
-            "heavy = ('control', 'delta_sim.control', 'matplotlib', 'pandas', 'pyarrow', 'scipy.special', 'scipy.signal')\n"
+            "heavy = ('control', 'delta_sim.control', 'matplotlib', 'pandas', 'pyarrow', 'scipy.special', 'scipy.signal',\n"
+            "         'multiprocessing')\n"
             "print(json.dumps(sorted(m for m in heavy if m in sys.modules)))\n")
     env = {**os.environ, "PYTHONPATH": str(ROOT), "DELTA_SIM_CACHE_DIR": str(tmp_path)}
     runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
