@@ -30,8 +30,6 @@ CPU time (``time.process_time``) of this process, medians over ``--repeats`` alt
 repetitions: the box is shared, and ratios measured in one invocation stay meaningful when
 absolute times do not. The load average is printed before and after.
 
-absolute times do not.
-
 **Memory at scale** (``--memory 1000 10000 ...``): the peak resident set size
 (``ru_maxrss``) of a fresh process that runs a campaign of that many draws, and of another
 that writes its report, with the fast stand-in flight of ``montecarlo.testing.FakeBackend``
