@@ -216,8 +216,13 @@ def callgrind(c_exe: str, batch: int, tmp: str) -> dict:
 
     feats = ",".join(("-" + f[1:]) if f[1:].startswith(("avx512", "amx", "avx10")) else f
                      for f in get_host_cpu_features().split(","))
+    # One BLAS thread and a fixed hash seed: OpenBLAS's idle worker threads spin for a varying
+    # number of instructions (+-10-20 M of a ~510 M flight between repeats of the same run),
+    # and string hashing changes Python's own path; with both fixed, two runs of one build
+    # differ by a few hundred instructions
     env = dict(os.environ, NUMBA_CPU_NAME=ll.get_host_cpu_name(), NUMBA_CPU_FEATURES=feats,
-               NUMBA_CACHE_DIR=os.path.join(tmp, "numba"))
+               NUMBA_CACHE_DIR=os.path.join(tmp, "numba"), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+               PYTHONHASHSEED="0")
     subprocess.run([sys.executable, script, "0", "1"], cwd=ROOT, check=True, env=env, capture_output=True)
     o0 = _instructions([sys.executable, script, "0", "1"], tmp, env)
     o1 = _instructions([sys.executable, script, "1", "1"], tmp, env)
