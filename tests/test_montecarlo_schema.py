@@ -244,3 +244,30 @@ def test_shipped_campaigns_validate(name, draws):
     assert lox.mean == pytest.approx(0.01)  # the paper's ~1 % radial damping
     assert {"tanks.lox.zeta_t", "tanks.lox.alpha_s", "tanks.lox.frequency_scale",
             "guidance.manoeuvres.0.start_s", "guidance.manoeuvres.0.amplitude_deg"} <= set(c.dispersed_paths)
+
+
+def test_deeply_nested_campaign_file_is_a_user_error(tmp_path, capsys):
+    """Lists nested thousands deep (hostile input): PyYAML's recursive parser raised
+    RecursionError, and `delta-sim campaign` printed a traceback. Now it is a YAML problem of
+    the file: exit status 2, the campaign's problem report (a count, then the problem at
+    file:line), no traceback, nothing written."""
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("name: " + "[" * 3000 + "]" * 3000 + "\n")
+    found, err = _problems_at(deep)
+    assert found == {(1, "<yaml>")} and "nested too deeply" in str(err)
+    out = tmp_path / "out"
+    assert main(["campaign", str(deep), "--out", str(out), "--no-progress"]) == 2
+    err_text = capsys.readouterr().err
+    lines = err_text.strip().splitlines()
+    assert "Traceback" not in err_text and len(lines) == 2, lines
+    assert "1 problem" in lines[0] and lines[1].strip().endswith(
+        "deep.yaml:1: <yaml>: nested too deeply (lists or mappings inside each other, hundreds of levels)"), lines
+    assert not out.exists()
+    # nesting a campaign can hold is still read
+    assert load_marked("a: " + "[" * 50 + "1" + "]" * 50 + "\n")["a"] is not None
+
+
+def _problems_at(path):
+    with pytest.raises(CampaignError) as ei:
+        load_campaign(path)
+    return {(p.line, p.field) for p in ei.value.problems}, ei.value

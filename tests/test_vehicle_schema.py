@@ -97,13 +97,24 @@ def test_flat_tank_overfilled_names_the_barrel():
     assert ei.value.field == "tanks.lox.load_kg"
 
 
-def test_file_errors(tmp_path):
+def test_file_errors(tmp_path, monkeypatch):
     with pytest.raises(FileNotFoundError):
         load_vehicle(tmp_path / "missing.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: [unclosed\n")
     with pytest.raises(InputError, match="not valid YAML"):
         load_vehicle(bad)
+    deep = tmp_path / "deep.yaml"  # hostile: lists nested thousands deep
+    deep.write_text("name: " + "[" * 3000 + "]" * 3000 + "\n")
+    import yaml
+
+    from delta_sim.vehicle import loader
+
+    for parser in {loader._SAFE_LOADER, yaml.SafeLoader}:  # libyaml's, and the pure-Python fallback
+        with monkeypatch.context() as m:
+            m.setattr(loader, "_SAFE_LOADER", parser)
+            with pytest.raises(InputError, match="not valid YAML"):  # the fallback raised RecursionError
+                load_vehicle(deep)
     lst = tmp_path / "list.yaml"
     lst.write_text("- 1\n- 2\n")
     with pytest.raises(InputError, match="must be a mapping"):

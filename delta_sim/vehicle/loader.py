@@ -118,4 +118,6 @@ def load_vehicle(path: str | Path) -> Vehicle:
         mapping: Any = yaml.load(text, Loader=_SAFE_LOADER)  # noqa: S506 - a safe loader
     except yaml.YAMLError as exc:
         raise InputError(str(p), f"not valid YAML: {str(exc).splitlines()[0]}") from None
+    except RecursionError:  # the pure-Python parser on lists or mappings nested hundreds deep
+        raise InputError(str(p), "not valid YAML: nested too deeply") from None
     return Vehicle.from_mapping(mapping, source=str(p))

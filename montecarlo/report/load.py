@@ -366,7 +366,7 @@ def _read_yaml(path: Path):
         return None
     try:
         return yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError):
+    except (OSError, yaml.YAMLError, RecursionError):  # RecursionError: nested hundreds deep
         return None
 
 
