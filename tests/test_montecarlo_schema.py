@@ -253,7 +253,7 @@ def test_deeply_nested_campaign_file_is_a_user_error(tmp_path, capsys):
     file:line), no traceback, nothing written."""
     deep = tmp_path / "deep.yaml"
     deep.write_text("name: " + "[" * 3000 + "]" * 3000 + "\n")
-    found, err = _problems_at(deep)
+    found, err = _problems(deep)  # DATA / an absolute path is that path
     assert found == {(1, "<yaml>")} and "nested too deeply" in str(err)
     out = tmp_path / "out"
     assert main(["campaign", str(deep), "--out", str(out), "--no-progress"]) == 2
@@ -266,8 +266,3 @@ def test_deeply_nested_campaign_file_is_a_user_error(tmp_path, capsys):
     # nesting a campaign can hold is still read
     assert load_marked("a: " + "[" * 50 + "1" + "]" * 50 + "\n")["a"] is not None
 
-
-def _problems_at(path):
-    with pytest.raises(CampaignError) as ei:
-        load_campaign(path)
-    return {(p.line, p.field) for p in ei.value.problems}, ei.value

@@ -162,8 +162,7 @@ def test_vehicle_yaml_loader_matches_pure_python():
 
     from delta_sim.vehicle import loader
 
-    root = Path(__file__).resolve().parents[1]
-    files = sorted((root / "vehicles").glob("*.yaml")) + sorted((root / "configs").glob("*.yaml"))
+    files = sorted((ROOT / "vehicles").glob("*.yaml")) + sorted((ROOT / "configs").glob("*.yaml"))
     assert len(files) > 5
     for f in files:
         text = f.read_text()
