@@ -265,4 +265,3 @@ def test_deeply_nested_campaign_file_is_a_user_error(tmp_path, capsys):
     assert not out.exists()
     # nesting a campaign can hold is still read
     assert load_marked("a: " + "[" * 50 + "1" + "]" * 50 + "\n")["a"] is not None
-
