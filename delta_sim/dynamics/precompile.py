@@ -61,16 +61,26 @@ PROPAGATE_ARGS = numba_types(PROPAGATE_SIGNATURE)
 
 
 def _late_callees():
-    """Kernels that :func:`vehicle_rhs` calls near its end, with their argument types:
-    compiled here right after the fork (~0.5 s), they are in the cache by the time the
-    child's typing of the RHS reaches them (it loads them instead of compiling them), which
-    balances the two processes. Latest call first."""
+    """Kernels that :func:`vehicle_rhs` calls in the second half of its body, with their
+    argument types: compiled here right after the fork (~0.9 s), they are in the cache by the
+    time the child's typing of the RHS reaches them (it loads them instead of compiling them),
+    which balances the two processes. Latest call first. (The table lookups and the
+    aerodynamic table come earlier in the RHS, and the child reaches them ~1 s after the
+    fork: left to it. A cold fly's parent waited ~3 s for the child with the first four of
+    these alone.)"""
+    from delta_sim.dynamics import variable_mass as vm
     from delta_sim.dynamics.kinematics import quat_derivative
-    from delta_sim.slosh.models import slosh_axial
+    from delta_sim.slosh.models import _split_damping, slosh_axial
+    from delta_sim.vehicle.mass_properties import slosh_frequency, smooth_wall_zeta_fast
+    from delta_sim.vehicle.propulsion import thrust_and_flow
 
     return ((quat_derivative, (_F8,) * 8),
             (_rhs.axial_rate, (_I8,) + (_F8,) * 6), (_rhs.affine_coefficients, (_I8,) + (_F8,) * 4),
-            (slosh_axial, (_I8,) + (_F8,) * 8))
+            (slosh_axial, (_I8,) + (_F8,) * 8), (_split_damping, (_F8,) * 10),
+            (smooth_wall_zeta_fast, (_F8,) * 2), (slosh_frequency, (_F8,) * 4),
+            (vm.feed_flow_moment, (_F8,) * 14), (vm.jet_damping_moment, (_F8,) * 8),
+            (vm.feed_flow_force, (_F8,) * 10), (vm.jet_coriolis_force, (_F8,) * 7),
+            (_rhs.sin_cos, (_F8,)), (thrust_and_flow, (_F8,) * 5))
 
 
 _child_pid: int | None = None
