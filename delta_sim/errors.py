@@ -74,3 +74,20 @@ def read_text_file(path, field: str, what: str = "file") -> str:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError(field, f"{where}is not UTF-8 text (byte {exc.start})") from None
+
+
+#: how :func:`parse_yaml` describes a document nested deeper than PyYAML's parser follows
+NESTED_TOO_DEEPLY = "nested too deeply (lists or mappings inside each other, hundreds of levels)"
+
+
+def parse_yaml(text: str, loader):
+    """``yaml.load(text, Loader=loader)`` (a safe loader), raising ``yaml.YAMLError`` for
+    every malformed document: also for lists or mappings nested deeper than PyYAML's
+    recursive parser can follow (a few hundred levels, hostile input), where PyYAML raises
+    RecursionError. libyaml's parser refuses them itself, beyond 1000 levels."""
+    import yaml
+
+    try:
+        return yaml.load(text, Loader=loader)  # noqa: S506 - callers pass a safe loader
+    except RecursionError:
+        raise yaml.YAMLError(NESTED_TOO_DEEPLY) from None

@@ -14,6 +14,8 @@ from typing import Any
 
 import yaml
 
+from delta_sim.errors import parse_yaml
+
 
 class MarkedDict(dict):
     """A dict that knows the line of its own start and of each of its keys."""
@@ -81,17 +83,10 @@ MarkedLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _co
 MarkedLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_sequence)
 
 
-#: the message of a document nested deeper than the parser's recursion allows
-NESTED_TOO_DEEPLY = "nested too deeply (lists or mappings inside each other, hundreds of levels)"
-
-
 def load_marked(text: str) -> Any:
     """Parse YAML text into marked containers (raises ``yaml.YAMLError`` on bad syntax, and on
-    nesting deeper than PyYAML's recursive parser can follow: a few hundred levels)."""
-    try:
-        return yaml.load(text, Loader=MarkedLoader)  # noqa: S506 - SafeLoader subclass
-    except RecursionError:
-        raise yaml.YAMLError(NESTED_TOO_DEEPLY) from None
+    nesting deeper than PyYAML's recursive parser can follow: :func:`delta_sim.errors.parse_yaml`)."""
+    return parse_yaml(text, MarkedLoader)
 
 
 def line_of(data: Any, loc: tuple) -> int:

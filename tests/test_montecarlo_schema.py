@@ -265,3 +265,7 @@ def test_deeply_nested_campaign_file_is_a_user_error(tmp_path, capsys):
     assert not out.exists()
     # nesting a campaign can hold is still read
     assert load_marked("a: " + "[" * 50 + "1" + "]" * 50 + "\n")["a"] is not None
+    # the report's reader of a stored campaign file treats it as unreadable (no traceback)
+    from montecarlo.report.load import _read_yaml
+
+    assert _read_yaml(deep) is None

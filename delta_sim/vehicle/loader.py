@@ -17,7 +17,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from delta_sim.errors import InputError, read_text_file
+from delta_sim.errors import InputError, parse_yaml, read_text_file
 from delta_sim.vehicle.schema import VehicleModel
 
 #: libyaml's parser with PyYAML's safe constructor and resolver where PyYAML was built with
@@ -115,9 +115,7 @@ def load_vehicle(path: str | Path) -> Vehicle:
         raise FileNotFoundError(2, "no such file", str(p))
     text = read_text_file(p, str(p), "vehicle file")  # a directory, binary or unreadable file
     try:
-        mapping: Any = yaml.load(text, Loader=_SAFE_LOADER)  # noqa: S506 - a safe loader
+        mapping: Any = parse_yaml(text, _SAFE_LOADER)
     except yaml.YAMLError as exc:
         raise InputError(str(p), f"not valid YAML: {str(exc).splitlines()[0]}") from None
-    except RecursionError:  # the pure-Python parser on lists or mappings nested hundreds deep
-        raise InputError(str(p), "not valid YAML: nested too deeply") from None
     return Vehicle.from_mapping(mapping, source=str(p))

@@ -45,7 +45,7 @@ import pyarrow.dataset as pads
 import pyarrow.parquet as pq
 import yaml
 
-from delta_sim.errors import InputError
+from delta_sim.errors import InputError, parse_yaml
 from montecarlo.detect import FLAG_DTYPES
 from montecarlo.store import MANIFEST, META_KEY, RUNS
 
@@ -365,8 +365,8 @@ def _read_yaml(path: Path):
     if not path.is_file():
         return None
     try:
-        return yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError, RecursionError):  # RecursionError: nested hundreds deep
+        return parse_yaml(path.read_text(), yaml.SafeLoader)
+    except (OSError, yaml.YAMLError):
         return None
 
 
