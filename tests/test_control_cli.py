@@ -177,6 +177,33 @@ def test_designed_autopilot_is_linearised_on_the_production_flight(vehicle):
             np.testing.assert_array_equal(np.asarray(d[m]), np.asarray(e[m]))
 
 
+def test_lift_off_speed_at_round_off_is_at_rest(vehicle, flight):
+    """The nominal flight's Earth-relative speed at lift-off is zero only to round-off (a
+    difference of two ~400 m/s ECI velocities): 1e-14 m/s must give the plant of a vehicle
+    at rest, not N_alpha / V ~ 1e16 (found when a build's round-off changed it from 0.0 to
+    9.6e-15 m/s, and the loop analysis at T = 0 lost its crossover)."""
+    from types import SimpleNamespace
+
+    from delta_sim.control.plant import rigid_body_pitch_matrices
+    from delta_sim.control.vehicle_points import REST_SPEED_M_S
+
+    def with_lift_off_speed(v0):
+        ch = dict(flight.channels)
+        ch["speed_m_s"] = np.concatenate([[v0], ch["speed_m_s"][1:]])
+        return SimpleNamespace(t_s=flight.t_s, channels=ch)
+
+    at_rest = plant_points_from_vehicle(vehicle, [0.0], trajectory=with_lift_off_speed(0.0))[0]
+    assert at_rest.velocity_m_s == 0.0
+    for v0 in (9.6e-15, 1e-12, 0.5 * REST_SPEED_M_S):
+        p = plant_points_from_vehicle(vehicle, [0.0], trajectory=with_lift_off_speed(v0))[0]
+        assert p.velocity_m_s == 0.0, v0
+        for a, b in zip(rigid_body_pitch_matrices(p), rigid_body_pitch_matrices(at_rest)):
+            np.testing.assert_array_equal(a, b)
+    # a real speed is kept (0.4 m/s at 0.1 s)
+    moving = plant_points_from_vehicle(vehicle, [0.0], trajectory=with_lift_off_speed(0.4))[0]
+    assert moving.velocity_m_s == 0.4
+
+
 def test_plant_points_refuse_times_beyond_the_trajectory(vehicle, flight):
     """The 70 s flight cannot linearise the plant at 100 s (no extrapolated flight condition)."""
     with pytest.raises(InputError) as exc:

@@ -33,6 +33,17 @@ from delta_sim.vehicle.propulsion import burnout_time, throttle_table
 from delta_sim.vehicle.tank_tables import fill_of, frequency_of
 
 
+#: Earth-relative speeds of the trajectory below this are zero (the vehicle at rest on the pad).
+#: The nominal flight starts at rest, but its speed there is the difference of two ECI
+#: velocities of ~400 m/s (the pad's and the Earth's rotation), zero only to round-off: a
+#: compiled build with contracted multiply-adds gave 9.6e-15 m/s where the uncontracted one
+#: gave 0.0. The linear plant reads V = 0 as at rest (no aerodynamic term divided by V);
+#: with 1e-14 m/s and the ground wind's 6 Pa it had N_alpha / V ~ 1e16 N s/m, and the loop
+#: analysis at T = 0 came out as nonsense. 1 micrometre per second is far above that round-off
+#: and far below any speed of flight (0.4 m/s at T = 0.1 s).
+REST_SPEED_M_S = 1e-6
+
+
 def tank_liquid_kg(model, t_s: float) -> dict[str, float]:
     """Liquid in each tank at time t of the nominal burn, kg (never below the residual)."""
     return {n: max(m, model.tanks[n].residual_kg) for n, m in nominal_tank_masses(model, t_s).items()}
@@ -66,6 +77,8 @@ def plant_points_from_vehicle(vehicle, times_s, *, trajectory, slosh_damping: fl
             raise InputError("times_s", f"{t:g} s is beyond the end of the trajectory ({trajectory.t_s[-1]:.1f} s)")
         fc = {k: float(np.interp(t, trajectory.t_s, trajectory.channels[k]))
               for k in ("altitude_m", "speed_m_s", "mach", "q_pa")}
+        if fc["speed_m_s"] < REST_SPEED_M_S:
+            fc["speed_m_s"] = 0.0
         p_amb = us76(fc["altitude_m"])[1]
         thrust = max(_throttle(model, t) * eng.thrust_vac_n - p_amb * eng.nozzle_exit_area_m2, 0.0)
         ca, cna, xcp = aero_coefficients(fc["mach"], tab, tab.shape[0])
