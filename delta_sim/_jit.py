@@ -17,6 +17,16 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   reports as a non-finite state) instead of a zero test and a Python exception path per
   division: less code to compile and no branch in the hot path. Results are unchanged
   wherever the divisor is non-zero.
+* ``fastmath={"contract"}``: LLVM may fuse a multiplication and the addition that uses it
+  into one fused multiply-add (FMA), which rounds once where the pair rounded twice; no other
+  fast-math licence (no reassociation, no reciprocals, NaN and inf kept). The booster's
+  150 s flight falls from 512 M to 456 M instructions (issue 15, docs/vehicle.md section 8).
+  Results move at round-off against an uncontracted build; what that touched, measured:
+  the frozen designed autopilot's matrices (1e-14 relative, regenerated), the lift-off speed
+  of the nominal flight (0.0 became 9.6e-15 m/s: delta_sim.control.vehicle_points now calls
+  speeds under 1 um/s rest) and the sign of ``L^2 - r^2`` exactly on a spherical pendulum's
+  boundary (the rounding error of ``L^2``). Where the CPU has no FMA (x86 before 2013),
+  nothing is fused: the same code then rounds each product, as before.
 * ``no_cfunc_wrapper=True``: no C-ABI entry point. Nothing here takes a kernel's address;
   numba builds one for every function otherwise (~15 ms of compilation each).
 * ``python_entry=False`` (numba's ``no_cpython_wrapper``) for private helpers that only
@@ -48,7 +58,7 @@ from delta_sim._numba_cache import drop_stale_caches
 # predate an edit of a compiled source (numba keys each cache on its own file only).
 drop_stale_caches()
 
-BASE_OPTIONS = {"cache": True, "error_model": "numpy", "no_cfunc_wrapper": True}
+BASE_OPTIONS = {"cache": True, "error_model": "numpy", "no_cfunc_wrapper": True, "fastmath": {"contract"}}
 
 
 def kernel_options(*, refcount: bool = True, python_entry: bool = True, inline: bool = False) -> dict:

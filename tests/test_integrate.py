@@ -116,12 +116,11 @@ def test_base_excited_tank_is_bit_identical_to_the_hand_written_loop(model):
     np.testing.assert_array_equal(hist[:, -1], _hand_written_base_excited(model, p, x0, 0.01, steps))
 
 
-def test_duffing_is_bit_identical_to_the_hand_written_loop():
-    """The Duffing loop as it was written before (scalar stages, ``a + 0.5 * dt * k``)."""
-    z, f, e = 0.02, 0.1, 1.1
-    a, v = 0.3, -0.1
-    dt = 0.01
-    for k in range(2000):
+@kernel
+def _hand_written_duffing(z, f, e, a, v, dt, n_steps):
+    """The Duffing loop as it was written before (scalar stages, ``a + 0.5 * dt * k``),
+    compiled with the package's options (contracted multiply-adds, as the integrator is)."""
+    for k in range(n_steps):
         t = k * dt
         k1a, k1v = v, f * e * e * math.cos(e * t) - 2.0 * z * v - a + a * a * a / 6.0
         a2, v2 = a + 0.5 * dt * k1a, v + 0.5 * dt * k1v
@@ -132,9 +131,15 @@ def test_duffing_is_bit_identical_to_the_hand_written_loop():
         k4a, k4v = v4, f * e * e * math.cos(e * (t + dt)) - 2.0 * z * v4 - a4 + a4 * a4 * a4 / 6.0
         a += dt / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
         v += dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return a, v
+
+
+def test_duffing_is_bit_identical_to_the_hand_written_loop():
+    z, f, e = 0.02, 0.1, 1.1
+    dt = 0.01
+    a, v = _hand_written_duffing(z, f, e, 0.3, -0.1, dt, 2000)
     hist, status = hb.integrate_duffing(np.array([[z, f, e]]), np.array([[0.3, -0.1]]), dt, 2000, 2000)
     assert status[0] == 0
-    # Python floats and the compiled code are both IEEE double without contraction
     assert hist[0, -1, 0] == a and hist[0, -1, 1] == v
 
 

@@ -189,8 +189,14 @@ def test_circular_swirl_loses_energy_only_through_zeta_t():
 
 
 def test_spherical_pendulum_outside_its_hemisphere_is_nan_not_clipped():
+    """Outside the hemisphere (r > L) the kernels answer NaN. (Not asserted on the boundary
+    r = L to the last bit: there L^2 - r^2 is the rounding error of L^2 once the kernels'
+    multiply-adds are contracted (delta_sim._jit), of either sign.)"""
     L = G / OMEGA**2
-    assert all(math.isnan(v) for v in sm.slosh_accel(sm.SPHERICAL, L, 0.0, 0, 0, 0, 0, OMEGA, G, 0, 0, 0, A))
+    for r in (L * (1.0 + 2.0**-40), 1.5 * L):
+        for y, z in ((r, 0.0), (0.6 * r, -0.8 * r)):
+            assert all(math.isnan(v) for v in sm.slosh_accel(sm.SPHERICAL, y, z, 0, 0, 0, 0, OMEGA, G, 0, 0, 0, A))
+            assert all(math.isnan(v) for v in sm.slosh_axial(sm.SPHERICAL, y, z, 0, 0, 0, 0, OMEGA, G))
     hist, status = integrate_base_excited(
         sm.SPHERICAL, params(), np.array([[0.9 * L, 0.0, 3 * OMEGA * L, 0.0]]), 1e-3, 2000, 1
     )

@@ -179,8 +179,11 @@ def test_switch_off_flies_the_results_from_before_the_terms():
     them: bit for bit until issue 15's shorter chains of operations (docs/vehicle.md section 8)
     moved the round-off: now within 3.1e-11 of each channel's scale (the worst: the geodetic
     altitude, 2e-9 m of the 74 m climbed, a difference of two 6.4e6 m lengths; then the yaw
-    rate, a 6e-7 rad/s channel, at 5e-12). Asserted to 1e-10 of each channel's scale, so that
-    round-off does not fail it, while any variable-mass term
+    rate, a 6e-7 rad/s channel, at 5e-12); then issue 15's contracted multiply-adds and
+    series atan2 (delta_sim._jit, vehicle_rhs.atan2_fast) moved it again: within 2.7e-10, the
+    worst now the yaw attitude error, 2e-16 rad (the round-off of a quaternion component of
+    order 1) of a 7.5e-7 rad channel, and the altitude at 3e-11 as before. Asserted to 1e-9
+    of each channel's scale, so that round-off does not fail it, while any variable-mass term
     leaking into the off path (the c.m. drift alone is ~1e-3 of the position change in 4 s)
     does. With the switch on the same flights differ from the reference by far more."""
     ref = np.load(OFF_REFERENCE)
@@ -203,7 +206,7 @@ def test_switch_off_flies_the_results_from_before_the_terms():
             out = max(out, float(np.max(np.abs(a - b))) / scale)
         return out
 
-    assert worst(fly(False)) <= 1e-10
+    assert worst(fly(False)) <= 1e-9
     assert worst(fly(True)) > 1e-6
 
 

@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from delta_sim.dynamics.vehicle_rhs import affine_coefficients, axial_rate, geodetic_fast
+from delta_sim.dynamics.vehicle_rhs import (
+    affine_coefficients, atan2_fast, axial_rate, geodetic_fast, sin_cos,
+)
 from delta_sim.environment.earth import ecef_to_geodetic, geodetic_to_ecef
 from delta_sim.environment.wind import wind_en
 from delta_sim.slosh.damping import smooth_wall_damping
@@ -87,6 +89,35 @@ def test_single_pass_geodetic_matches_the_environment_reference():
             worst = max(worst, abs(h - h_r))
             assert math.atan2(sl, cl) == pytest.approx(lat_r, abs=1e-9)
     assert worst < 1e-3
+
+
+def _ulps(a, b):
+    """|a - b| in units in the last place of b (elementwise)."""
+    return np.abs(a - b) / np.spacing(np.abs(b))
+
+
+def test_fast_trigonometry_is_within_2_ulp_of_libm():
+    """The RHS's own sin/cos (gimbal angles) and atan2 (angles of attack and sideslip):
+    Taylor series inside their ranges, libm outside; within 2 ulp of libm on 2e5 random
+    arguments each (1 ulp measured), across the switch-over (|x| = 0.25 rad, |y| = x / 4) and beyond it."""
+    rng = np.random.default_rng(15)
+    x = np.concatenate([rng.uniform(-0.3, 0.3, 100_000), rng.uniform(-1e-3, 1e-3, 50_000),
+                        rng.uniform(-3.0, 3.0, 50_000)])
+    sc = np.array([sin_cos(float(v)) for v in x])
+    assert _ulps(sc[:, 0], np.sin(x)).max() <= 2.0
+    assert _ulps(sc[:, 1], np.cos(x)).max() <= 2.0
+    u = np.concatenate([rng.uniform(1.0, 3000.0, 150_000), rng.uniform(-3000.0, 3000.0, 50_000)])
+    y = u * np.concatenate([rng.uniform(-0.3, 0.3, 100_000), rng.uniform(-1e-4, 1e-4, 50_000),
+                            rng.uniform(-5.0, 5.0, 50_000)])
+    at = np.array([atan2_fast(float(a), float(b)) for a, b in zip(y, u)])
+    ref = np.arctan2(y, u)
+    assert _ulps(at, ref).max() <= 2.0
+    # both branches were exercised, and the series answers most of the flight-like ones
+    inside = (u > 0) & (np.abs(y) <= 0.25 * u)
+    assert 0.5 < inside.mean() < 0.9
+    for a, b in ((0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1e-300, 1.0), (-1e-300, 1.0)):
+        assert math.copysign(1.0, atan2_fast(a, b)) == math.copysign(1.0, math.atan2(a, b))
+        assert atan2_fast(a, b) == math.atan2(a, b)
 
 
 def test_wind_interpolation_equals_environment_wind_en():

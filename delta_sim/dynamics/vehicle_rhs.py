@@ -162,6 +162,38 @@ def sin_cos(x):
     return math.sin(x), math.cos(x)
 
 
+#: the Taylor coefficients (-1)^k / (2k + 1), k = 1..12, of :func:`atan2_fast`
+_AT3, _AT5, _AT7, _AT9, _AT11, _AT13, _AT15, _AT17, _AT19, _AT21, _AT23, _AT25 = (
+    -1.0 / 3.0, 1.0 / 5.0, -1.0 / 7.0, 1.0 / 9.0, -1.0 / 11.0, 1.0 / 13.0, -1.0 / 15.0,
+    1.0 / 17.0, -1.0 / 19.0, 1.0 / 21.0, -1.0 / 23.0, 1.0 / 25.0)
+
+
+@kernel
+def atan2_fast(y, x):
+    """``atan2(y, x)`` to double precision; the Taylor series of ``atan(y / x)`` where
+    ``0 < |y| <= x / 4`` (the angles of attack and sideslip of powered flight: the first term
+    left out, ``(y/x)^27 / 27``, is below 1e-17 of the sum), libm elsewhere (also for y = +-0,
+    whose sign libm keeps). libm's atan2 was ~6 % of a booster flight's instructions (two calls
+    per RHS evaluation, ~140 instructions each); this is ~20. Within 1 ulp of libm on random
+    angles (tests/test_vehicle_physics.py)."""
+    if x > 0.0 and 0.0 < abs(y) <= 0.25 * x:
+        t = y / x
+        t2 = t * t
+        p = _AT23 + t2 * _AT25
+        p = _AT21 + t2 * p
+        p = _AT19 + t2 * p
+        p = _AT17 + t2 * p
+        p = _AT15 + t2 * p
+        p = _AT13 + t2 * p
+        p = _AT11 + t2 * p
+        p = _AT9 + t2 * p
+        p = _AT7 + t2 * p
+        p = _AT5 + t2 * p
+        p = _AT3 + t2 * p
+        return t + t * (t2 * p)
+    return math.atan2(y, x)
+
+
 @kernel
 def affine_coefficients(model, y, z, omega, gbar):
     """``(N11, N12, N21, N22, c_y, c_z)``: how the kernels respond to u and to delta_ddot.
@@ -508,8 +540,8 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     qbar = 0.5 * rho * v2
     mach = vm / a_snd
     ca, cna, xcp = aero_coefficients(mach, aero, int(P[P_N_AERO]))
-    alpha = math.atan2(wb, ub)
-    beta = math.atan2(vb, ub)
+    alpha = atan2_fast(wb, ub)
+    beta = atan2_fast(vb, ub)
     qs = qbar * P[P_S_REF] * P[P_AERO]
     fax = -qs * ca
     fay = -qs * cna * beta
