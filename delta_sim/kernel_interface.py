@@ -590,6 +590,7 @@ TANK_WORK = Record("RHS workspace, one block per tank", [
     Field("dsl", "m", "d [m_0 (x_0 - x_b) + m_s (x_s - x_b)] / d m_L: the liquid's first moment "
           "(the station, above x_b, where liquid is removed: the free surface of a cylinder)"),
     Field("d2sl", "m/kg", "d^2 [m_0 (x_0 - x_b) + m_s (x_s - x_b)] / d m_L^2: how fast that station moves"),
+    Field("seg", "row", "the modal table's segment of the last fill (the next fill's first try)"),
 ])
 W_TANK0 = 0
 WT_MS = TANK_WORK.at("ms")
@@ -619,6 +620,7 @@ WT_DS0 = TANK_WORK.at("ds0")
 WT_DJ0 = TANK_WORK.at("dj0")
 WT_DSL = TANK_WORK.at("dsl")
 WT_D2SL = TANK_WORK.at("d2sl")
+WT_SEG = TANK_WORK.at("seg")
 WT_BLOCK = TANK_WORK.size
 MEMO = Record("rigid-body and time memo (after the tank blocks)", [
     Field("valid", "flag", "1 once filled"), Field("mr", "kg", "rigid mass"), Field("mx", "kg m", "its first moment"),
@@ -631,6 +633,9 @@ MEMO = Record("rigid-body and time memo (after the tank blocks)", [
     Field("cdx", "m/s", "cdot: the rigid c.m.'s rate along body x"), Field("idot", "kg m^2/s", "I_dot (pitch, yaw)"),
     Field("lp", "m", "the flow-weighted drain station from the rigid c.m."),
     Field("qdot", "N", "the rate of the internal flow's momentum"),
+    # the table segments of the last evaluation (propulsion.table_bracket_from's first try)
+    Field("aero_seg", "row", "the aerodynamic table's Mach segment"),
+    Field("wind_seg", "row", "the wind table's altitude segment"),
 ])
 WM_VALID = MEMO.at("valid")
 WM_MR = MEMO.at("mr")
@@ -647,6 +652,8 @@ WM_CDX = MEMO.at("cdx")
 WM_IDOT = MEMO.at("idot")
 WM_LP = MEMO.at("lp")
 WM_QDOT = MEMO.at("qdot")
+WM_AERO_SEG = MEMO.at("aero_seg")
+WM_WIND_SEG = MEMO.at("wind_seg")
 WM_BLOCK = MEMO.size
 
 

@@ -17,6 +17,7 @@ from delta_sim.dynamics.variable_mass import (
     feed_flow_moment,
     jet_coriolis_force,
     jet_damping_moment,
+    on_axis_terms,
 )
 from delta_sim.integrate import rk4_step
 
@@ -145,6 +146,29 @@ def test_jet_damping_moment_axial_exit_closed_form():
     m = jet_damping_moment(*w, 50.0, -6.0, 0.0, 0.0, 0.5)
     np.testing.assert_allclose(m, -50.0 * np.array([0.125 * 0.7, (36 + 0.0625) * -0.2, (36 + 0.0625) * 0.4]),
                                rtol=1e-14)
+
+
+def test_on_axis_reduction_is_the_general_terms_on_the_axis():
+    """The RHS's :func:`on_axis_terms` (exit, feed station and c.m. rate on body x) equals
+    the general forms' sums at those arguments, to round-off, over random rates, flows and
+    stations (the internal flow's moment is zero there); and it is not some other reduction:
+    with the feed station off the axis the general forms differ from it."""
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        w = rng.normal(0.0, 0.5, 3)
+        mdot = rng.uniform(1.0, 3000.0)
+        le, lp = rng.uniform(-40.0, -1.0), rng.uniform(-30.0, 30.0)
+        rn, cdx, m = rng.uniform(0.1, 1.5), rng.normal(0.0, 0.05), rng.uniform(1e4, 5e5)
+        f = np.add(jet_coriolis_force(*w, mdot, le, 0.0, 0.0), feed_flow_force(*w, mdot, le, 0.0, 0.0, lp, 0.0, 0.0))
+        mo = np.add(jet_damping_moment(*w, mdot, le, 0.0, 0.0, rn),
+                    feed_flow_moment(*w, mdot, le, 0.0, 0.0, lp, 0.0, 0.0, cdx, 0.0, 0.0, m))
+        red = np.array(on_axis_terms(*w, mdot, le, lp, rn))
+        scale_f = mdot * np.abs(w).max() * (abs(le) + abs(lp))
+        scale_m = mdot * np.abs(w).max() * (le * le + rn * rn)
+        np.testing.assert_allclose(red[:3], f, rtol=0, atol=1e-14 * scale_f)
+        np.testing.assert_allclose(red[3:], mo, rtol=0, atol=1e-14 * scale_m)
+    off = np.add(jet_coriolis_force(*w, mdot, le, 0.0, 0.0), feed_flow_force(*w, mdot, le, 0.0, 0.0, lp, 0.4, 0.0))
+    assert np.abs(off - red[:3]).max() > 1e-3 * scale_f
 
 
 def test_roll_law_of_a_body_burning_at_the_axis():

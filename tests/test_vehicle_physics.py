@@ -24,7 +24,8 @@ from delta_sim.vehicle.mass_properties import (
     tank_fill_py,
 )
 from delta_sim.vehicle.propulsion import (
-    G0, burnout_time, flow_fractions, table_interp2, throttle_integral, throttle_table,
+    G0, burnout_time, flow_fractions, table_bracket, table_bracket_from, table_interp2, throttle_integral,
+    throttle_table,
 )
 
 BOOSTER = Path(__file__).resolve().parents[1] / "vehicles" / "representative_booster.yaml"
@@ -130,6 +131,24 @@ def test_wind_interpolation_equals_environment_wind_en():
         ref = wind_en(h, alt, e_t, n_t)
         assert ours[0] == pytest.approx(ref[0], rel=1e-14, abs=1e-14)
         assert ours[1] == pytest.approx(ref[1], rel=1e-14, abs=1e-14)
+
+
+def test_table_lookup_from_a_guessed_segment_is_the_bisection_bit_for_bit():
+    """The RHS's table lookups start from the previous evaluation's segment
+    (``table_bracket_from``); whatever the guess (right, wrong, out of range), the answer is
+    the bisection's, bit for bit: x inside segments, on rows, beyond both ends, NaN; tables
+    of 1 to 40 strictly increasing rows."""
+    rng = np.random.default_rng(11)
+    for n in (1, 2, 3, 8, 40):
+        tab = np.column_stack([np.cumsum(rng.uniform(0.1, 2.0, n)), rng.normal(size=n)])
+        xs = np.concatenate([rng.uniform(tab[0, 0] - 1.0, tab[-1, 0] + 1.0, 60), tab[:, 0],
+                             [np.nan, -np.inf, np.inf]])
+        for x in xs:
+            ref = table_bracket(float(x), tab, n)
+            for guess in range(-2, n + 2):
+                got = table_bracket_from(float(x), tab, n, guess)
+                assert got[:2] == ref[:2], (n, x, guess)
+                assert np.array_equal(got[2], ref[2], equal_nan=True), (n, x, guess)
 
 
 def test_aero_table_interpolation_equals_numpy():

@@ -78,8 +78,7 @@ def _late_callees():
             (_rhs.axial_rate, (_I8,) + (_F8,) * 6), (_rhs.affine_coefficients, (_I8,) + (_F8,) * 4),
             (slosh_axial, (_I8,) + (_F8,) * 8), (_split_damping, (_F8,) * 10),
             (smooth_wall_zeta_fast, (_F8,) * 2), (slosh_frequency, (_F8,) * 4),
-            (vm.feed_flow_moment, (_F8,) * 14), (vm.jet_damping_moment, (_F8,) * 8),
-            (vm.feed_flow_force, (_F8,) * 10), (vm.jet_coriolis_force, (_F8,) * 7),
+            (vm.on_axis_terms, (_F8,) * 7),
             (_rhs.sin_cos, (_F8,)), (thrust_and_flow, (_F8,) * 5))
 
 

@@ -29,9 +29,12 @@ internal flow, which adds (VM5) ``feed_flow_force`` to (VM1) and (VM6) ``feed_fl
 to (VM3); cdot = mdot (c - x_p) / m then.
 
 **One copy.** These are the only implementation of the formulas: ``@kernel`` functions of
-scalar components (vectors passed as their x, y, z; results returned as tuples) that
-:func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs` calls when the vehicle's
-``dynamics.variable_mass`` switch is on, and that ``tests/test_variable_mass.py`` calls from
+scalar components (vectors passed as their x, y, z; results returned as tuples).
+:func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs`, whose exit, tank outlets and c.m. lie on
+the body x axis, calls their reduction to that axis, :func:`on_axis_terms`, when the vehicle's
+``dynamics.variable_mass`` switch is on (the general forms spent ~15 M instructions of a
+booster flight multiplying zeros; ``tests/test_variable_mass.py`` checks the reduction
+against them), and ``tests/test_variable_mass.py`` calls the general forms from
 Python for its free-space reference integration (general, off-axis exit and tank) and its
 closed forms. The identity "the body loses angular momentum exactly as the jet carries it
 away" holds for these equations: the tests check it against the angular momentum of body +
@@ -121,3 +124,24 @@ def feed_flow_moment(wx, wy, wz, mdot_kg_s, rex, rey, rez, rpx, rpy, rpz, cdx, c
     return (-(wy * hz - wz * hy) - hdx + k * (rpy * dz - rpz * dy),
             -(wz * hx - wx * hz) - hdy + k * (rpz * dx - rpx * dz),
             -(wx * hy - wy * hx) - hdz + k * (rpx * dy - rpy * dx))
+
+
+@kernel
+def on_axis_terms(wx, wy, wz, mdot_kg_s, exit_x_m, feed_x_m, exit_radius_m):
+    """(VM1, VM4-VM6) for an exit at ``rho_e = (exit_x_m, 0, 0)`` and propellant drawn from
+    ``rho_p = (feed_x_m, 0, 0)`` (both relative to the c.m.; several tanks: the flow-weighted
+    station, as the forces are linear in rho_p), the c.m. rate ``cdot`` along x:
+    ``(fx, fy, fz, mx, my, mz)``, the sums :func:`jet_coriolis_force` +
+    :func:`feed_flow_force` and :func:`jet_damping_moment` + :func:`feed_flow_moment` there.
+
+    On the axis ``omega x rho = l (0, omega_z, -omega_y)`` and ``rho x (omega x rho) =
+    l^2 (0, omega_y, omega_z)``, so the force is the classical Coriolis force
+    ``-mdot omega x (2 rho_e - rho_p) = mdot (2 l_e - l_p) (0, -omega_z, omega_y)``, the
+    jet damping ``-mdot (J_x omega_x, (l_e^2 + J_t) omega_y, (l_e^2 + J_t) omega_z)``, and
+    the internal flow's moment (VM6) is zero (every cross product of two axial vectors is).
+    """
+    jx, jt = exit_disc_inertia_per_mass(exit_radius_m)
+    c = mdot_kg_s * (2.0 * exit_x_m - feed_x_m)
+    d = -mdot_kg_s * (exit_x_m * exit_x_m + jt)
+    return 0.0, -c * wz, c * wy, -mdot_kg_s * jx * wx, d * wy, d * wz
+

@@ -84,9 +84,7 @@ import math
 
 from delta_sim._jit import kernel
 from delta_sim.dynamics.kinematics import quat_derivative, quat_to_dcm
-from delta_sim.dynamics.variable_mass import (
-    feed_flow_force, feed_flow_moment, jet_coriolis_force, jet_damping_moment,
-)
+from delta_sim.dynamics.variable_mass import on_axis_terms
 from delta_sim.environment.atmosphere import us76
 from delta_sim.environment.earth import WGS84_A, WGS84_F
 from delta_sim.environment.gravity import gravity_j2
@@ -107,15 +105,15 @@ from delta_sim.kernel_interface import (
     WM_XCG, WT_A0, WT_BLOCK,
     WT_C, WT_G0, WT_GBAR, WT_H, WT_I0, WT_M0, WT_MKEY, WT_MS, WT_N, WT_OMEGA, WT_RHO, WT_TH, WT_X0,
     WT_X0POS, WT_XS, WT_ZR, WT_ZT, diag_size, ws_size,
-    P_VARIABLE_MASS, WT_DM0, WT_DS0, WT_DJ0, WT_DSL, WT_D2SL,
+    P_VARIABLE_MASS, WT_DM0, WT_DS0, WT_DJ0, WT_DSL, WT_D2SL, WT_SEG, WM_AERO_SEG, WM_WIND_SEG,
 )
 from delta_sim.slosh.models import BAUER, BAUER_EQ20, SPHERICAL, slosh_accel, slosh_axial
-from delta_sim.vehicle.aero import aero_coefficients
+from delta_sim.vehicle.aero import aero_coefficients_from
 from delta_sim.vehicle.mass_properties import (
     GBAR_MIN, shaped_bracket, shaped_fill_at, shaped_rates_at, slosh_frequency, smooth_wall_zeta_fast,
     tank_fill, tank_fill_rates,
 )
-from delta_sim.vehicle.propulsion import table_interp, table_interp2, table_slope, thrust_and_flow
+from delta_sim.vehicle.propulsion import table_interp, table_interp2_from, table_slope, thrust_and_flow
 
 #: slosh model id meaning "no slosh": all liquid is part of the rigid body
 MODEL_NONE = -1
@@ -127,14 +125,6 @@ __all__ = ["vehicle_rhs", "diag_size", "ws_size", "MODEL_NONE", "RHS_FULL", "RHS
 #: alone, except DG_BAD_TANK)
 RHS_FULL = 1
 RHS_STAGE = 0
-
-
-def ws_size(n_tanks: int) -> int:
-    return W_TANK0 + WT_BLOCK * n_tanks + WM_BLOCK
-
-
-def diag_size(n_tanks: int) -> int:
-    return DG_TANK0 + DT_BLOCK * n_tanks
 
 
 #: reciprocals of the Taylor denominators of :func:`sin_cos` (a multiplication instead of a
@@ -439,7 +429,9 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
             r0 = r1 = r2 = r3 = r4 = 0.0
             if TP[k, TP_SHAPED] > 0.0:  # domed or spherical: the tank's modal table
                 tt = TT[k]
-                mc, vl, lo, hi, wt = shaped_bracket(tt, int(TP[k, TP_N_ROWS]), TP[k, TP_DENSITY], ml)
+                mc, vl, lo, hi, wt = shaped_bracket(tt, int(TP[k, TP_N_ROWS]), TP[k, TP_DENSITY], ml,
+                                                    int(ws[w0 + WT_SEG]))
+                ws[w0 + WT_SEG] = lo
                 h, ms, xs, m0, x0p, i0, ln, sr, dfac = shaped_fill_at(
                     tt, lo, hi, wt, mc, vl, xb, TP[k, TP_DENSITY], TP[k, TP_MSCALE], sloshing)
                 th = 0.0
@@ -518,7 +510,8 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         # the same linear interpolation with held ends as environment.wind.wind_en, with a
         # bisection instead of np.searchsorted (which cost 12 % of this function; equality
         # with wind_en is tested in tests/test_flight_physics.py)
-        w_e, w_n = table_interp2(alt, wind, nw, 1, 2)
+        w_e, w_n, seg = table_interp2_from(alt, wind, nw, 1, 2, int(ws[wm + WM_WIND_SEG]))
+        ws[wm + WM_WIND_SEG] = seg
         pe = math.sqrt(rx * rx + ry * ry)
         so = ry / pe
         co = rx / pe
@@ -539,7 +532,8 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     vm = math.sqrt(v2)
     qbar = 0.5 * rho * v2
     mach = vm / a_snd
-    ca, cna, xcp = aero_coefficients(mach, aero, int(P[P_N_AERO]))
+    ca, cna, xcp, seg = aero_coefficients_from(mach, aero, int(P[P_N_AERO]), int(ws[wm + WM_AERO_SEG]))
+    ws[wm + WM_AERO_SEG] = seg
     alpha = atan2_fast(wb, ub)
     beta = atan2_fast(vb, ub)
     qs = qbar * P[P_S_REF] * P[P_AERO]
@@ -659,16 +653,10 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
             ws[wm + WM_LP] = lp
             ws[wm + WM_QDOT] = qdot
         rn = math.sqrt(P[P_A_EXIT] / math.pi)
-        fjx, fjy, fjz = jet_coriolis_force(wx, wy, wz, mdot, lg, 0.0, 0.0)
-        ffx, ffy, ffz = feed_flow_force(wx, wy, wz, mdot, lg, 0.0, 0.0, lp, 0.0, 0.0)
-        mjx, mjy, mjz = jet_damping_moment(wx, wy, wz, mdot, lg, 0.0, 0.0, rn)
-        mix, miy, miz = feed_flow_moment(wx, wy, wz, mdot, lg, 0.0, 0.0, lp, 0.0, 0.0, cdx, 0.0, 0.0, m_r)
-        fvx = fjx + ffx - qdot
-        fvy = fjy + ffy
-        fvz = fjz + ffz
-        mvx = mjx + mix
-        mvy = mjy + miy - idot * wy
-        mvz = mjz + miz - idot * wz
+        fvx, fvy, fvz, mvx, mvy, mvz = on_axis_terms(wx, wy, wz, mdot, lg, lp, rn)
+        fvx -= qdot
+        mvy -= idot * wy
+        mvz -= idot * wz
 
     gbar_qs = fx * (1.0 / (m_r + ms_tot))
     bad_tank = 0

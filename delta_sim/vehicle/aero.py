@@ -25,30 +25,29 @@ from delta_sim._jit import kernel
 
 
 from delta_sim.kernel_interface import A_CA, A_CNA, A_MACH, A_XCP, AERO_TABLE
+from delta_sim.vehicle.propulsion import table_bracket_from
 
 N_AERO_COLS = AERO_TABLE.size
+assert A_MACH == 0, "the table lookups bracket on column 0"
 
 
 @kernel
 def aero_coefficients(mach, table, n):
     """(C_A, C_N_alpha per rad, x_cp m) at Mach ``mach`` from ``table[:n]``, linear in Mach,
     held beyond the ends (one bisection for the three columns)."""
-    if mach <= table[0, A_MACH]:
-        return table[0, A_CA], table[0, A_CNA], table[0, A_XCP]
-    if mach >= table[n - 1, A_MACH]:
-        return table[n - 1, A_CA], table[n - 1, A_CNA], table[n - 1, A_XCP]
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if table[mid, A_MACH] <= mach:
-            lo = mid
-        else:
-            hi = mid
-    w = (mach - table[lo, A_MACH]) / (table[hi, A_MACH] - table[lo, A_MACH])
+    ca, cna, xcp, _ = aero_coefficients_from(mach, table, n, -1)
+    return ca, cna, xcp
+
+
+@kernel
+def aero_coefficients_from(mach, table, n, guess):
+    """:func:`aero_coefficients` from the Mach segment ``guess``
+    (:func:`delta_sim.vehicle.propulsion.table_bracket_from`); also returns the segment's
+    first row, the next call's guess."""
+    lo, hi, w = table_bracket_from(mach, table, n, guess)
     return (table[lo, A_CA] + w * (table[hi, A_CA] - table[lo, A_CA]),
             table[lo, A_CNA] + w * (table[hi, A_CNA] - table[lo, A_CNA]),
-            table[lo, A_XCP] + w * (table[hi, A_XCP] - table[lo, A_XCP]))
+            table[lo, A_XCP] + w * (table[hi, A_XCP] - table[lo, A_XCP]), lo)
 
 
 def aero_table(model) -> np.ndarray:

@@ -37,7 +37,7 @@ from delta_sim.kernel_interface import (
 )
 from delta_sim.slosh.damping import SMOOTH_WALL_COEFF
 from delta_sim.slosh.modal import EPSILON_1
-from delta_sim.vehicle.propulsion import table_bracket
+from delta_sim.vehicle.propulsion import table_bracket_from
 
 #: (eps1^2 - 1), Eq 3's denominator factor
 _EPS2M1 = EPSILON_1 * EPSILON_1 - 1.0
@@ -99,18 +99,20 @@ def tank_fill_shaped(table, n_rows, bottom_x_m, density_kg_m3, liquid_kg, mass_s
     end row is held; below the first (a drained tank's residual) the slosh mass is scaled with
     the liquid volume.
     """
-    m, v, lo, hi, w = shaped_bracket(table, n_rows, density_kg_m3, liquid_kg)
+    m, v, lo, hi, w = shaped_bracket(table, n_rows, density_kg_m3, liquid_kg, -1)
     return shaped_fill_at(table, lo, hi, w, m, v, bottom_x_m, density_kg_m3, mass_scale, sloshing)
 
 
 @kernel(inline=True)
-def shaped_bracket(table, n_rows, density_kg_m3, liquid_kg):
+def shaped_bracket(table, n_rows, density_kg_m3, liquid_kg, guess):
     """``(m, v, lo, hi, w)``: the liquid mass floored at 0, its volume and the table segment
-    and weight it lies at; shared by :func:`shaped_fill_at` and :func:`shaped_rates_at` (the
-    RHS brackets each tank once per fill)."""
+    and weight it lies at, tried first at the segment ``guess`` (the RHS: the previous fill's;
+    -1 for none; :func:`delta_sim.vehicle.propulsion.table_bracket_from`); shared by
+    :func:`shaped_fill_at` and :func:`shaped_rates_at` (the RHS brackets each tank once per
+    fill)."""
     m = max(liquid_kg, 0.0)
     v = m / density_kg_m3
-    lo, hi, w = table_bracket(v, table, n_rows)  # ST_VOLUME is the table's first column
+    lo, hi, w = table_bracket_from(v, table, n_rows, guess)  # ST_VOLUME is the table's first column
     return m, v, lo, hi, w
 
 
@@ -191,7 +193,7 @@ def tank_fill_shaped_rates(table, n_rows, density_kg_m3, liquid_kg, mass_scale, 
     linear interpolation; zero where the end rows are held, the first row's slosh volume
     scaled with the liquid below it) and the fill's results (heights above the lowest point).
     The liquid's first moment is ``m_L h_c(v)``."""
-    m, v, lo, hi, w = shaped_bracket(table, n_rows, density_kg_m3, liquid_kg)
+    m, v, lo, hi, w = shaped_bracket(table, n_rows, density_kg_m3, liquid_kg, -1)
     return shaped_rates_at(table, lo, hi, w, m, v, liquid_kg, density_kg_m3, mass_scale, sloshing, ms, hs, m0, h0)
 
 

@@ -40,6 +40,19 @@ def table_bracket(x, table, n):
 
 
 @kernel
+def table_bracket_from(x, table, n, guess):
+    """:func:`table_bracket`, trying the segment ``guess`` (a row index) first: the same
+    ``(lo, hi, w)`` bit for bit (in a strictly increasing column 0, as the schema requires,
+    the one segment with x strictly inside it is the one the bisection finds), with the
+    bisection only when x has left that segment or sits on a row. The RHS passes the previous
+    evaluation's ``lo``: its Mach, altitude and tank volumes move by a small part of a
+    segment per evaluation (~10 % of the table lookups' instructions were the bisections)."""
+    if 0 <= guess < n - 1 and table[guess, 0] < x < table[guess + 1, 0]:
+        return guess, guess + 1, (x - table[guess, 0]) / (table[guess + 1, 0] - table[guess, 0])
+    return table_bracket(x, table, n)
+
+
+@kernel
 def table_interp(x, table, n, col):
     """Linear interpolation of column ``col`` of ``table[:n]`` against column 0, held outside."""
     lo, hi, w = table_bracket(x, table, n)
@@ -62,9 +75,17 @@ def table_slope(x, table, n, col):
 @kernel
 def table_interp2(x, table, n, c1, c2):
     """:func:`table_interp` of two columns with one bisection."""
-    lo, hi, w = table_bracket(x, table, n)
+    v1, v2, _ = table_interp2_from(x, table, n, c1, c2, -1)
+    return v1, v2
+
+
+@kernel
+def table_interp2_from(x, table, n, c1, c2, guess):
+    """:func:`table_interp2` from the segment ``guess`` (:func:`table_bracket_from`); also
+    returns the segment's first row, the next call's guess."""
+    lo, hi, w = table_bracket_from(x, table, n, guess)
     return (table[lo, c1] + w * (table[hi, c1] - table[lo, c1]),
-            table[lo, c2] + w * (table[hi, c2] - table[lo, c2]))
+            table[lo, c2] + w * (table[hi, c2] - table[lo, c2]), lo)
 
 
 @kernel
