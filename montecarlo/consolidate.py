@@ -74,6 +74,15 @@ def _pandas_metadata(first: Path | None, names: list[str], extra: list[str], sch
     return dict(pa.Table.from_pandas(df, schema=schema, preserve_index=False).schema.metadata or {})
 
 
+def dictionary_columns(schema: pa.Schema) -> list[str]:
+    """The columns of ``schema`` worth dictionary-encoding in a Parquet file: all but the
+    floating-point ones. A float channel has about as many distinct values as rows, so
+    pyarrow's default attempt at a dictionary for every column is wasted work: a chunk's
+    history part (3,191 rows, 21 float channels) took 3.9 ms to write and 625 kB with it,
+    0.8 ms and 524 kB without (issue 15: the campaign machinery's share)."""
+    return [f.name for f in schema if not pa.types.is_floating(f.type)]
+
+
 def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: dict[bytes, bytes],
                row_group_rows: int = ROW_GROUP_ROWS) -> None:
     """Stream ``parts`` into ``out`` (atomically: a temporary name, then ``os.replace``).
@@ -102,7 +111,8 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
             if writer is None:
                 meta = _pandas_metadata(p, names, extra, schema)
                 meta.update(metadata)
-                writer = pq.ParquetWriter(tmp, schema.with_metadata(meta))
+                writer = pq.ParquetWriter(tmp, schema.with_metadata(meta),
+                                          use_dictionary=dictionary_columns(schema))
             buffer.append(table.replace_schema_metadata(writer.schema.metadata))
             if sum(t.num_rows for t in buffer) >= row_group_rows:
                 flush()

@@ -44,6 +44,7 @@ import pyarrow.parquet as pq
 
 from delta_sim import __version__
 from delta_sim.errors import InputError
+from montecarlo.consolidate import dictionary_columns
 
 MANIFEST = "manifest.json"
 RUNS = "runs.parquet"
@@ -67,7 +68,7 @@ def atomic_write_table(path: Path, table: pa.Table) -> tuple[int, str]:
     """Write ``table`` to ``path`` (temporary file, fsync, rename); return its size and SHA-256."""
     tmp = path.with_name(f".{path.name}.tmp")
     with open(tmp, "wb") as f:
-        pq.write_table(table, f)
+        pq.write_table(table, f, use_dictionary=dictionary_columns(table.schema))
         f.flush()
         os.fsync(f.fileno())
     size, digest = file_digest(tmp)

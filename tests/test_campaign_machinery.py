@@ -243,3 +243,25 @@ def test_released_workers_exit_on_their_own_while_the_caller_goes_on(campaign):
     finally:
         pool.close()
     assert pool.procs == {} and pool.leaving == []
+
+
+def test_stored_tables_encode_only_non_float_columns_as_dictionaries(tmp_path):
+    """The store writes float columns plainly (a float channel has about as many distinct
+    values as rows: pyarrow's default dictionary attempt made a history part 4-5x slower to
+    write and 16 % larger) and keeps dictionaries for the others; the data read back is the
+    table written."""
+    import pyarrow.parquet as pq
+
+    from montecarlo.store import atomic_write_table
+
+    n = 500
+    table = pa.table({"run_id": pa.array(np.repeat(np.arange(5), n // 5)),
+                      "model": pa.array(["bauer_split"] * n),
+                      "t_s": pa.array(np.arange(n) * 0.1), "y_m": pa.array(np.sin(np.arange(n)))})
+    path = tmp_path / "part.parquet"
+    atomic_write_table(path, table)
+    meta = pq.ParquetFile(path).metadata.row_group(0)
+    enc = {meta.column(i).path_in_schema: meta.column(i).encodings for i in range(meta.num_columns)}
+    assert not any("DICTIONARY" in e for e in enc["t_s"] + enc["y_m"]), enc
+    assert any("DICTIONARY" in e for e in enc["model"]), enc
+    assert pq.read_table(path).equals(table)
