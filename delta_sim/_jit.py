@@ -25,8 +25,10 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   the frozen designed autopilot's matrices (1e-14 relative, regenerated), the lift-off speed
   of the nominal flight (0.0 became 9.6e-15 m/s: delta_sim.control.vehicle_points now calls
   speeds under 1 um/s rest) and the sign of ``L^2 - r^2`` exactly on a spherical pendulum's
-  boundary (the rounding error of ``L^2``). Where the CPU has no FMA (x86 before 2013),
-  nothing is fused: the same code then rounds each product, as before.
+  boundary (the rounding error of ``L^2``: ``slosh.models.sphere_s2`` now compares first).
+  Where the CPU has no FMA (x86 before 2013), nothing is fused: such a host rounds each
+  product as the uncontracted build did, so it reproduces neither the committed references
+  made on an FMA host (the designed vehicle file) nor an FMA host's flights to the bit.
 * ``no_cfunc_wrapper=True``: no C-ABI entry point. Nothing here takes a kernel's address;
   numba builds one for every function otherwise (~15 ms of compilation each).
 * ``python_entry=False`` (numba's ``no_cpython_wrapper``) for private helpers that only

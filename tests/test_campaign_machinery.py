@@ -265,3 +265,13 @@ def test_stored_tables_encode_only_non_float_columns_as_dictionaries(tmp_path):
     assert not any("DICTIONARY" in e for e in enc["t_s"] + enc["y_m"]), enc
     assert any("DICTIONARY" in e for e in enc["model"]), enc
     assert pq.read_table(path).equals(table)
+    # the consolidation's writer the same
+    from montecarlo.consolidate import write_runs
+
+    out = tmp_path / "runs.parquet"
+    write_runs([path], out, {"run_id": "int64", "model": "string"}, {})
+    meta = pq.ParquetFile(out).metadata.row_group(0)
+    enc = {meta.column(i).path_in_schema: meta.column(i).encodings for i in range(meta.num_columns)}
+    assert not any("DICTIONARY" in e for e in enc["t_s"] + enc["y_m"]), enc
+    assert any("DICTIONARY" in e for e in enc["model"]), enc
+    assert pq.read_table(out).select(table.column_names).to_pydict() == table.to_pydict()

@@ -189,14 +189,25 @@ def test_circular_swirl_loses_energy_only_through_zeta_t():
 
 
 def test_spherical_pendulum_outside_its_hemisphere_is_nan_not_clipped():
-    """Outside the hemisphere (r > L) the kernels answer NaN. (Not asserted on the boundary
-    r = L to the last bit: there L^2 - r^2 is the rounding error of L^2 once the kernels'
-    multiply-adds are contracted (delta_sim._jit), of either sign.)"""
+    """On and outside the hemisphere (r >= L) every spherical kernel answers NaN, the RHS's
+    as the model's: on the boundary to the last bit too (slosh.models.sphere_s2 compares
+    before it subtracts: with contracted multiply-adds L^2 - r^2 there is L^2's rounding
+    error, of either sign); just inside it they answer finite values."""
+    from delta_sim.dynamics.vehicle_rhs import affine_coefficients, axial_rate
+
     L = G / OMEGA**2
-    for r in (L * (1.0 + 2.0**-40), 1.5 * L):
-        for y, z in ((r, 0.0), (0.6 * r, -0.8 * r)):
+    for r in (L, L * (1.0 + 2.0**-40), 1.5 * L):
+        for y, z in ((r, 0.0), (0.0, -r), (0.6 * r, -0.8 * r)):
+            if math.hypot(y, z) < L:  # 0.6 L, 0.8 L rounded inside
+                continue
             assert all(math.isnan(v) for v in sm.slosh_accel(sm.SPHERICAL, y, z, 0, 0, 0, 0, OMEGA, G, 0, 0, 0, A))
             assert all(math.isnan(v) for v in sm.slosh_axial(sm.SPHERICAL, y, z, 0, 0, 0, 0, OMEGA, G))
+            assert math.isnan(sm.slosh_energy(sm.SPHERICAL, y, z, 0, 0, OMEGA, G, 0, A))
+            assert all(math.isnan(v) for v in affine_coefficients(sm.SPHERICAL, y, z, OMEGA, G))
+            assert math.isnan(axial_rate(sm.SPHERICAL, y, z, 0.1, 0.1, OMEGA, G))
+    inside = L * (1.0 - 1e-12)
+    assert all(math.isfinite(v) for v in sm.slosh_accel(sm.SPHERICAL, inside, 0.0, 0, 0, 0, 0, OMEGA, G, 0, 0, 0, A))
+    assert all(math.isfinite(v) for v in affine_coefficients(sm.SPHERICAL, inside, 0.0, OMEGA, G))
     hist, status = integrate_base_excited(
         sm.SPHERICAL, params(), np.array([[0.9 * L, 0.0, 3 * OMEGA * L, 0.0]]), 1e-3, 2000, 1
     )

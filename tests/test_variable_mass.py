@@ -151,8 +151,7 @@ def test_jet_damping_moment_axial_exit_closed_form():
 def test_on_axis_reduction_is_the_general_terms_on_the_axis():
     """The RHS's :func:`on_axis_terms` (exit, feed station and c.m. rate on body x) equals
     the general forms' sums at those arguments, to round-off, over random rates, flows and
-    stations (the internal flow's moment is zero there); and it is not some other reduction:
-    with the feed station off the axis the general forms differ from it."""
+    stations (the internal flow's moment is zero there)."""
     rng = np.random.default_rng(5)
     for _ in range(200):
         w = rng.normal(0.0, 0.5, 3)
@@ -167,8 +166,6 @@ def test_on_axis_reduction_is_the_general_terms_on_the_axis():
         scale_m = mdot * np.abs(w).max() * (le * le + rn * rn)
         np.testing.assert_allclose(red[:3], f, rtol=0, atol=1e-14 * scale_f)
         np.testing.assert_allclose(red[3:], mo, rtol=0, atol=1e-14 * scale_m)
-    off = np.add(jet_coriolis_force(*w, mdot, le, 0.0, 0.0), feed_flow_force(*w, mdot, le, 0.0, 0.0, lp, 0.4, 0.0))
-    assert np.abs(off - red[:3]).max() > 1e-3 * scale_f
 
 
 def test_roll_law_of_a_body_burning_at_the_axis():

@@ -116,7 +116,8 @@ def test_fast_trigonometry_is_within_2_ulp_of_libm():
     # both branches were exercised, and the series answers most of the flight-like ones
     inside = (u > 0) & (np.abs(y) <= 0.25 * u)
     assert 0.5 < inside.mean() < 0.9
-    for a, b in ((0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1e-300, 1.0), (-1e-300, 1.0)):
+    for a, b in ((0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1e-300, 1.0), (-1e-300, 1.0),
+                 (math.inf, math.inf), (-math.inf, math.inf), (1.0, math.inf), (-1.0, math.inf)):
         assert math.copysign(1.0, atan2_fast(a, b)) == math.copysign(1.0, math.atan2(a, b))
         assert atan2_fast(a, b) == math.atan2(a, b)
 

@@ -31,10 +31,11 @@ to (VM3); cdot = mdot (c - x_p) / m then.
 **One copy.** These are the only implementation of the formulas: ``@kernel`` functions of
 scalar components (vectors passed as their x, y, z; results returned as tuples).
 :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs`, whose exit, tank outlets and c.m. lie on
-the body x axis, calls their reduction to that axis, :func:`on_axis_terms`, when the vehicle's
-``dynamics.variable_mass`` switch is on (the general forms spent ~15 M instructions of a
-booster flight multiplying zeros; ``tests/test_variable_mass.py`` checks the reduction
-against them), and ``tests/test_variable_mass.py`` calls the general forms from
+the body x axis, calls :func:`on_axis_terms` when the vehicle's ``dynamics.variable_mass``
+switch is on: the general forms' reduction to that axis, derived from them (its docstring)
+and held equal to them by ``tests/test_variable_mass.py`` (the general forms spent ~14 M
+instructions of a booster flight multiplying zeros). ``tests/test_variable_mass.py`` calls
+the general forms from
 Python for its free-space reference integration (general, off-axis exit and tank) and its
 closed forms. The identity "the body loses angular momentum exactly as the jet carries it
 away" holds for these equations: the tests check it against the angular momentum of body +

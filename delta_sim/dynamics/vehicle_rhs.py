@@ -107,7 +107,7 @@ from delta_sim.kernel_interface import (
     WT_X0POS, WT_XS, WT_ZR, WT_ZT, diag_size, ws_size,
     P_VARIABLE_MASS, WT_DM0, WT_DS0, WT_DJ0, WT_DSL, WT_D2SL, WT_SEG, WM_AERO_SEG, WM_WIND_SEG,
 )
-from delta_sim.slosh.models import BAUER, BAUER_EQ20, SPHERICAL, slosh_accel, slosh_axial
+from delta_sim.slosh.models import BAUER, BAUER_EQ20, SPHERICAL, slosh_accel, slosh_axial, sphere_s2
 from delta_sim.vehicle.aero import aero_coefficients_from
 from delta_sim.vehicle.mass_properties import (
     GBAR_MIN, shaped_bracket, shaped_fill_at, shaped_rates_at, slosh_frequency, smooth_wall_zeta_fast,
@@ -163,10 +163,10 @@ def atan2_fast(y, x):
     """``atan2(y, x)`` to double precision; the Taylor series of ``atan(y / x)`` where
     ``0 < |y| <= x / 4`` (the angles of attack and sideslip of powered flight: the first term
     left out, ``(y/x)^27 / 27``, is below 1e-17 of the sum), libm elsewhere (also for y = +-0,
-    whose sign libm keeps). libm's atan2 was ~6 % of a booster flight's instructions (two calls
+    whose sign libm keeps, and x = inf). libm's atan2 was ~6 % of a booster flight's instructions (two calls
     per RHS evaluation, ~140 instructions each); this is ~20. Within 1 ulp of libm on random
     angles (tests/test_vehicle_physics.py)."""
-    if x > 0.0 and 0.0 < abs(y) <= 0.25 * x:
+    if 0.0 < x < math.inf and 0.0 < abs(y) <= 0.25 * x:
         t = y / x
         t2 = t * t
         p = _AT23 + t2 * _AT25
@@ -208,7 +208,7 @@ def affine_coefficients(model, y, z, omega, gbar):
     if model == SPHERICAL:
         L = gbar / (omega * omega)
         c = 1.0 / (L * L)
-        s2 = L * L - y * y - z * z
+        s2 = sphere_s2(L, y * y + z * z)
         if s2 <= 0.0:
             return math.nan, math.nan, math.nan, math.nan, math.nan, math.nan
         si = 1.0 / math.sqrt(s2)
@@ -229,7 +229,7 @@ def axial_rate(model, y, z, yd, zd, omega, gbar):
         return omega * omega / gbar * dv
     if model == SPHERICAL:
         L = gbar / (omega * omega)
-        s2 = L * L - y * y - z * z
+        s2 = sphere_s2(L, y * y + z * z)
         if s2 <= 0.0:
             return math.nan
         return dv / math.sqrt(s2)

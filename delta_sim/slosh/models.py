@@ -66,6 +66,19 @@ def model_stiffness(model, omega, gbar):
     return 0.0
 
 
+@kernel(inline=True)
+def sphere_s2(L, r2):
+    """``L^2 - r^2`` of the spherical pendulum (the squared height of its pivot above the mass),
+    0 where ``r^2 >= L^2`` (on or outside the hemisphere, where the kernels answer NaN). The
+    comparison comes before the subtraction: with contracted multiply-adds (delta_sim._jit)
+    ``L * L - r2`` at r = L to the last bit is L^2's rounding error, of either sign. One
+    expression for every kernel that needs it, so that they agree on the boundary."""
+    L2 = L * L
+    if r2 >= L2:
+        return 0.0
+    return L2 - r2
+
+
 @kernel(python_entry=False)
 def _split_damping(y, z, yd, zd, py, pz, zeta_r, zeta_t, omega, radius):
     """``R_d p`` of Eq 26 for a vector p, with the regularised radial projector P.
@@ -99,7 +112,7 @@ def slosh_accel(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha,
     vv = yd * yd + zd * zd  # |delta_dot|^2
     if model == SPHERICAL:
         L = gbar / w2
-        s2 = L * L - r2
+        s2 = sphere_s2(L, r2)
         if s2 <= 0.0:
             return math.nan, math.nan
         s = math.sqrt(s2)
@@ -148,7 +161,7 @@ def slosh_axial(model, y, z, yd, zd, ydd, zdd, omega, gbar):
         return 0.5 * k * r2, k * (vv + da)
     if model == SPHERICAL:
         L = gbar / (omega * omega)
-        s2 = L * L - r2
+        s2 = sphere_s2(L, r2)
         if s2 <= 0.0:
             return math.nan, math.nan
         s = math.sqrt(s2)
@@ -172,7 +185,7 @@ def slosh_energy(model, y, z, yd, zd, omega, gbar, alpha, radius):
         return 0.5 * vv + 0.5 * w2 * r2
     if model == SPHERICAL:
         L = gbar / w2
-        s2 = L * L - r2
+        s2 = sphere_s2(L, r2)
         if s2 <= 0.0:
             return math.nan
         return 0.5 * vv + 0.5 * dv * dv / s2 + gbar * (L - math.sqrt(s2))

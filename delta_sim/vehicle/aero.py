@@ -28,7 +28,8 @@ from delta_sim.kernel_interface import A_CA, A_CNA, A_MACH, A_XCP, AERO_TABLE
 from delta_sim.vehicle.propulsion import table_bracket_from
 
 N_AERO_COLS = AERO_TABLE.size
-assert A_MACH == 0, "the table lookups bracket on column 0"
+if A_MACH != 0:  # not an assert: it must hold under python -O too
+    raise ImportError("delta_sim.vehicle.aero: the table lookups bracket on column 0; A_MACH is not 0")
 
 
 @kernel
