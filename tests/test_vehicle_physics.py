@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from delta_sim.dynamics.vehicle_rhs import affine_coefficients, axial_rate, geodetic_fast
+from delta_sim.dynamics.vehicle_rhs import (
+    affine_coefficients, atan2_fast, axial_rate, geodetic_fast, sin_cos,
+)
 from delta_sim.environment.earth import ecef_to_geodetic, geodetic_to_ecef
 from delta_sim.environment.wind import wind_en
 from delta_sim.slosh.damping import smooth_wall_damping
@@ -22,7 +24,8 @@ from delta_sim.vehicle.mass_properties import (
     tank_fill_py,
 )
 from delta_sim.vehicle.propulsion import (
-    G0, burnout_time, flow_fractions, table_interp2, throttle_integral, throttle_table,
+    G0, burnout_time, flow_fractions, table_bracket, table_bracket_from, table_interp2, throttle_integral,
+    throttle_table,
 )
 
 BOOSTER = Path(__file__).resolve().parents[1] / "vehicles" / "representative_booster.yaml"
@@ -89,6 +92,36 @@ def test_single_pass_geodetic_matches_the_environment_reference():
     assert worst < 1e-3
 
 
+def _ulps(a, b):
+    """|a - b| in units in the last place of b (elementwise)."""
+    return np.abs(a - b) / np.spacing(np.abs(b))
+
+
+def test_fast_trigonometry_is_within_2_ulp_of_libm():
+    """The RHS's own sin/cos (gimbal angles) and atan2 (angles of attack and sideslip):
+    Taylor series inside their ranges, libm outside; within 2 ulp of libm on 2e5 random
+    arguments each (1 ulp measured), across the switch-over (|x| = 0.25 rad, |y| = x / 4) and beyond it."""
+    rng = np.random.default_rng(15)
+    x = np.concatenate([rng.uniform(-0.3, 0.3, 100_000), rng.uniform(-1e-3, 1e-3, 50_000),
+                        rng.uniform(-3.0, 3.0, 50_000)])
+    sc = np.array([sin_cos(float(v)) for v in x])
+    assert _ulps(sc[:, 0], np.sin(x)).max() <= 2.0
+    assert _ulps(sc[:, 1], np.cos(x)).max() <= 2.0
+    u = np.concatenate([rng.uniform(1.0, 3000.0, 150_000), rng.uniform(-3000.0, 3000.0, 50_000)])
+    y = u * np.concatenate([rng.uniform(-0.3, 0.3, 100_000), rng.uniform(-1e-4, 1e-4, 50_000),
+                            rng.uniform(-5.0, 5.0, 50_000)])
+    at = np.array([atan2_fast(float(a), float(b)) for a, b in zip(y, u)])
+    ref = np.arctan2(y, u)
+    assert _ulps(at, ref).max() <= 2.0
+    # both branches were exercised, and the series answers most of the flight-like ones
+    inside = (u > 0) & (np.abs(y) <= 0.25 * u)
+    assert 0.5 < inside.mean() < 0.9
+    for a, b in ((0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1e-300, 1.0), (-1e-300, 1.0),
+                 (math.inf, math.inf), (-math.inf, math.inf), (1.0, math.inf), (-1.0, math.inf)):
+        assert math.copysign(1.0, atan2_fast(a, b)) == math.copysign(1.0, math.atan2(a, b))
+        assert atan2_fast(a, b) == math.atan2(a, b)
+
+
 def test_wind_interpolation_equals_environment_wind_en():
     v = load_vehicle(BOOSTER).model.wind
     tab = np.column_stack([v.altitude_m, v.east_m_s, v.north_m_s]).astype(float)
@@ -99,6 +132,24 @@ def test_wind_interpolation_equals_environment_wind_en():
         ref = wind_en(h, alt, e_t, n_t)
         assert ours[0] == pytest.approx(ref[0], rel=1e-14, abs=1e-14)
         assert ours[1] == pytest.approx(ref[1], rel=1e-14, abs=1e-14)
+
+
+def test_table_lookup_from_a_guessed_segment_is_the_bisection_bit_for_bit():
+    """The RHS's table lookups start from the previous evaluation's segment
+    (``table_bracket_from``); whatever the guess (right, wrong, out of range), the answer is
+    the bisection's, bit for bit: x inside segments, on rows, beyond both ends, NaN; tables
+    of 1 to 40 strictly increasing rows."""
+    rng = np.random.default_rng(11)
+    for n in (1, 2, 3, 8, 40):
+        tab = np.column_stack([np.cumsum(rng.uniform(0.1, 2.0, n)), rng.normal(size=n)])
+        xs = np.concatenate([rng.uniform(tab[0, 0] - 1.0, tab[-1, 0] + 1.0, 60), tab[:, 0],
+                             [np.nan, -np.inf, np.inf]])
+        for x in xs:
+            ref = table_bracket(float(x), tab, n)
+            for guess in range(-2, n + 2):
+                got = table_bracket_from(float(x), tab, n, guess)
+                assert got[:2] == ref[:2], (n, x, guess)
+                assert np.array_equal(got[2], ref[2], equal_nan=True), (n, x, guess)
 
 
 def test_aero_table_interpolation_equals_numpy():

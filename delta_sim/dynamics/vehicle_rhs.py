@@ -84,9 +84,7 @@ import math
 
 from delta_sim._jit import kernel
 from delta_sim.dynamics.kinematics import quat_derivative, quat_to_dcm
-from delta_sim.dynamics.variable_mass import (
-    feed_flow_force, feed_flow_moment, jet_coriolis_force, jet_damping_moment,
-)
+from delta_sim.dynamics.variable_mass import on_axis_terms
 from delta_sim.environment.atmosphere import us76
 from delta_sim.environment.earth import WGS84_A, WGS84_F
 from delta_sim.environment.gravity import gravity_j2
@@ -107,15 +105,15 @@ from delta_sim.kernel_interface import (
     WM_XCG, WT_A0, WT_BLOCK,
     WT_C, WT_G0, WT_GBAR, WT_H, WT_I0, WT_M0, WT_MKEY, WT_MS, WT_N, WT_OMEGA, WT_RHO, WT_TH, WT_X0,
     WT_X0POS, WT_XS, WT_ZR, WT_ZT, diag_size, ws_size,
-    P_VARIABLE_MASS, WT_DM0, WT_DS0, WT_DJ0, WT_DSL, WT_D2SL,
+    P_VARIABLE_MASS, WT_DM0, WT_DS0, WT_DJ0, WT_DSL, WT_D2SL, WT_SEG, WM_AERO_SEG, WM_WIND_SEG,
 )
-from delta_sim.slosh.models import BAUER, BAUER_EQ20, SPHERICAL, slosh_accel, slosh_axial
-from delta_sim.vehicle.aero import aero_coefficients
+from delta_sim.slosh.models import BAUER, BAUER_EQ20, SPHERICAL, slosh_accel, slosh_axial, sphere_s2
+from delta_sim.vehicle.aero import aero_coefficients_from
 from delta_sim.vehicle.mass_properties import (
     GBAR_MIN, shaped_bracket, shaped_fill_at, shaped_rates_at, slosh_frequency, smooth_wall_zeta_fast,
     tank_fill, tank_fill_rates,
 )
-from delta_sim.vehicle.propulsion import table_interp, table_interp2, table_slope, thrust_and_flow
+from delta_sim.vehicle.propulsion import table_interp, table_interp2_from, table_slope, thrust_and_flow
 
 #: slosh model id meaning "no slosh": all liquid is part of the rigid body
 MODEL_NONE = -1
@@ -127,14 +125,6 @@ __all__ = ["vehicle_rhs", "diag_size", "ws_size", "MODEL_NONE", "RHS_FULL", "RHS
 #: alone, except DG_BAD_TANK)
 RHS_FULL = 1
 RHS_STAGE = 0
-
-
-def ws_size(n_tanks: int) -> int:
-    return W_TANK0 + WT_BLOCK * n_tanks + WM_BLOCK
-
-
-def diag_size(n_tanks: int) -> int:
-    return DG_TANK0 + DT_BLOCK * n_tanks
 
 
 #: reciprocals of the Taylor denominators of :func:`sin_cos` (a multiplication instead of a
@@ -162,6 +152,38 @@ def sin_cos(x):
     return math.sin(x), math.cos(x)
 
 
+#: the Taylor coefficients (-1)^k / (2k + 1), k = 1..12, of :func:`atan2_fast`
+_AT3, _AT5, _AT7, _AT9, _AT11, _AT13, _AT15, _AT17, _AT19, _AT21, _AT23, _AT25 = (
+    -1.0 / 3.0, 1.0 / 5.0, -1.0 / 7.0, 1.0 / 9.0, -1.0 / 11.0, 1.0 / 13.0, -1.0 / 15.0,
+    1.0 / 17.0, -1.0 / 19.0, 1.0 / 21.0, -1.0 / 23.0, 1.0 / 25.0)
+
+
+@kernel
+def atan2_fast(y, x):
+    """``atan2(y, x)`` to double precision; the Taylor series of ``atan(y / x)`` where
+    ``0 < |y| <= x / 4`` (the angles of attack and sideslip of powered flight: the first term
+    left out, ``(y/x)^27 / 27``, is below 1e-17 of the sum), libm elsewhere (also for y = +-0,
+    whose sign libm keeps, and x = inf). libm's atan2 was ~6 % of a booster flight's instructions (two calls
+    per RHS evaluation, ~140 instructions each); this is ~20. Within 1 ulp of libm on random
+    angles (tests/test_vehicle_physics.py)."""
+    if 0.0 < x < math.inf and 0.0 < abs(y) <= 0.25 * x:
+        t = y / x
+        t2 = t * t
+        p = _AT23 + t2 * _AT25
+        p = _AT21 + t2 * p
+        p = _AT19 + t2 * p
+        p = _AT17 + t2 * p
+        p = _AT15 + t2 * p
+        p = _AT13 + t2 * p
+        p = _AT11 + t2 * p
+        p = _AT9 + t2 * p
+        p = _AT7 + t2 * p
+        p = _AT5 + t2 * p
+        p = _AT3 + t2 * p
+        return t + t * (t2 * p)
+    return math.atan2(y, x)
+
+
 @kernel
 def affine_coefficients(model, y, z, omega, gbar):
     """``(N11, N12, N21, N22, c_y, c_z)``: how the kernels respond to u and to delta_ddot.
@@ -186,7 +208,7 @@ def affine_coefficients(model, y, z, omega, gbar):
     if model == SPHERICAL:
         L = gbar / (omega * omega)
         c = 1.0 / (L * L)
-        s2 = L * L - y * y - z * z
+        s2 = sphere_s2(L, y * y + z * z)
         if s2 <= 0.0:
             return math.nan, math.nan, math.nan, math.nan, math.nan, math.nan
         si = 1.0 / math.sqrt(s2)
@@ -207,7 +229,7 @@ def axial_rate(model, y, z, yd, zd, omega, gbar):
         return omega * omega / gbar * dv
     if model == SPHERICAL:
         L = gbar / (omega * omega)
-        s2 = L * L - y * y - z * z
+        s2 = sphere_s2(L, y * y + z * z)
         if s2 <= 0.0:
             return math.nan
         return dv / math.sqrt(s2)
@@ -407,7 +429,9 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
             r0 = r1 = r2 = r3 = r4 = 0.0
             if TP[k, TP_SHAPED] > 0.0:  # domed or spherical: the tank's modal table
                 tt = TT[k]
-                mc, vl, lo, hi, wt = shaped_bracket(tt, int(TP[k, TP_N_ROWS]), TP[k, TP_DENSITY], ml)
+                mc, vl, lo, hi, wt = shaped_bracket(tt, int(TP[k, TP_N_ROWS]), TP[k, TP_DENSITY], ml,
+                                                    int(ws[w0 + WT_SEG]))
+                ws[w0 + WT_SEG] = lo
                 h, ms, xs, m0, x0p, i0, ln, sr, dfac = shaped_fill_at(
                     tt, lo, hi, wt, mc, vl, xb, TP[k, TP_DENSITY], TP[k, TP_MSCALE], sloshing)
                 th = 0.0
@@ -486,7 +510,8 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         # the same linear interpolation with held ends as environment.wind.wind_en, with a
         # bisection instead of np.searchsorted (which cost 12 % of this function; equality
         # with wind_en is tested in tests/test_flight_physics.py)
-        w_e, w_n = table_interp2(alt, wind, nw, 1, 2)
+        w_e, w_n, seg = table_interp2_from(alt, wind, nw, 1, 2, int(ws[wm + WM_WIND_SEG]))
+        ws[wm + WM_WIND_SEG] = seg
         pe = math.sqrt(rx * rx + ry * ry)
         so = ry / pe
         co = rx / pe
@@ -507,9 +532,10 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     vm = math.sqrt(v2)
     qbar = 0.5 * rho * v2
     mach = vm / a_snd
-    ca, cna, xcp = aero_coefficients(mach, aero, int(P[P_N_AERO]))
-    alpha = math.atan2(wb, ub)
-    beta = math.atan2(vb, ub)
+    ca, cna, xcp, seg = aero_coefficients_from(mach, aero, int(P[P_N_AERO]), int(ws[wm + WM_AERO_SEG]))
+    ws[wm + WM_AERO_SEG] = seg
+    alpha = atan2_fast(wb, ub)
+    beta = atan2_fast(vb, ub)
     qs = qbar * P[P_S_REF] * P[P_AERO]
     fax = -qs * ca
     fay = -qs * cna * beta
@@ -627,16 +653,10 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
             ws[wm + WM_LP] = lp
             ws[wm + WM_QDOT] = qdot
         rn = math.sqrt(P[P_A_EXIT] / math.pi)
-        fjx, fjy, fjz = jet_coriolis_force(wx, wy, wz, mdot, lg, 0.0, 0.0)
-        ffx, ffy, ffz = feed_flow_force(wx, wy, wz, mdot, lg, 0.0, 0.0, lp, 0.0, 0.0)
-        mjx, mjy, mjz = jet_damping_moment(wx, wy, wz, mdot, lg, 0.0, 0.0, rn)
-        mix, miy, miz = feed_flow_moment(wx, wy, wz, mdot, lg, 0.0, 0.0, lp, 0.0, 0.0, cdx, 0.0, 0.0, m_r)
-        fvx = fjx + ffx - qdot
-        fvy = fjy + ffy
-        fvz = fjz + ffz
-        mvx = mjx + mix
-        mvy = mjy + miy - idot * wy
-        mvz = mjz + miz - idot * wz
+        fvx, fvy, fvz, mvx, mvy, mvz = on_axis_terms(wx, wy, wz, mdot, lg, lp, rn)
+        fvx -= qdot
+        mvy -= idot * wy
+        mvz -= idot * wz
 
     gbar_qs = fx * (1.0 / (m_r + ms_tot))
     bad_tank = 0
