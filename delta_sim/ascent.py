@@ -331,7 +331,7 @@ def fly(vehicles: list[Vehicle], *, slosh_model: str = "bauer", duration_s: floa
             tr.x = prep.X[j].copy()
             tr.tanks = prep.batch.tanks
             tr.disc = prep.DISC[j].copy()
-            tr.xcg = float(prep.rec[j, int(prep.n_rec[j]) - 1, 1 + ns + DG_XCG])
+            tr.xcg = float(prep.rec[j, 1 + ns + DG_XCG, int(prep.n_rec[j]) - 1])
             if p_i.ends == "cutoff":
                 cut = float(prep.DISC[j, D_T_CUT])
                 if t_end < cut - 1e-9:

@@ -662,14 +662,15 @@ def ws_size(n_tanks: int) -> int:
 
 
 # =============================================================================================
-# The recorded row: (t, state, diagnostics, flight-computer state[0:DISC_RECORDED])
+# The recorded sample: (t, state, diagnostics, flight-computer state[0:DISC_RECORDED]), stored as a
+# column of the (record_size, K) record so that each channel is contiguous
 # =============================================================================================
 def record_size(n_tanks: int) -> int:
     return 1 + n_states(n_tanks) + diag_size(n_tanks) + DISC_RECORDED
 
 
 def channel_columns(tanks: tuple[str, ...]) -> dict[str, int]:
-    """Column in a recorded row of every named channel (derived from the records above)."""
+    """Index in a recorded sample of every named channel (derived from the records above)."""
     ns = n_states(len(tanks))
     out = {"time_s": 0}
     for j, name in enumerate(STATE_CHANNELS):
@@ -762,8 +763,8 @@ PROPAGATE_SIGNATURE = (
     Arg("ap_every", "i8", 0, "steps per flight-computer sample"),
     Arg("rec_every", "i8", 0, "steps per recorded row"),
     Arg("n_chunk", "i8", 0, "steps to advance in this call"),
-    Arg("rec", "f8", 3, "(N, K, record_size) recorded rows"),
-    Arg("n_rec", "i8", 1, "(N,) rows used"),
+    Arg("rec", "f8", 3, "(N, record_size, K) recorded samples, one column each (a channel is contiguous)"),
+    Arg("n_rec", "i8", 1, "(N,) samples used"),
     Arg("ws", "f8", 2, "(N, ws_size) RHS workspace"),
     Arg("diag", "f8", 2, "(N, diag_size) diagnostics scratch"),
     Arg("rk", "f8", 2, "(6, n_states) RK4 scratch"),
@@ -778,5 +779,6 @@ FLIGHT_COMPUTER_SIGNATURE = (
 
 RECORD_SIGNATURE = (
     Arg("t", "f8", 0, "time, s"), Arg("x", "f8", 1, "state"), Arg("disc", "f8", 1, "DISC"),
-    Arg("diag", "f8", 1, "diagnostics"), Arg("rec_row", "f8", 1, "out: recorded row"),
+    Arg("diag", "f8", 1, "diagnostics"), Arg("rec", "f8", 2, "out: (record_size, K) one vehicle's record"),
+    Arg("r", "i8", 0, "the column (sample) to write"),
 )

@@ -259,7 +259,7 @@ def prepare(vehicles: list[Vehicle], slosh_model: str = "bauer", duration_s: flo
         batch=b, model=mid, dt=float(dt_s), ap_every=ap_every, rec_every=rec_every, t_end=t_end,
         X=b.x0.copy(), DISC=disc, status=np.zeros(n, np.int64),
         fail_code=np.zeros(n, np.int64), fail_t=np.full(n, np.nan), n_done=np.zeros(n, np.int64),
-        n_total=n_total, h_last=h_last, rec=np.full((n, K, record_size(nt)), np.nan),
+        n_total=n_total, h_last=h_last, rec=np.full((n, record_size(nt), K), np.nan),
         n_rec=np.zeros(n, np.int64), ws=np.zeros((n, ws_size(nt))), diag=np.zeros((n, nd)),
     )
 
@@ -299,7 +299,7 @@ def run_prepared(prep: Prepared, progress: Optional[Callable[[int, int], None]] 
 
 
 def channel_map(tanks: tuple[str, ...]) -> dict[str, int]:
-    """Column of each named channel in a recorded row (:func:`delta_sim.kernel_interface.channel_columns`)."""
+    """Index of each named channel in a recorded sample (:func:`delta_sim.kernel_interface.channel_columns`)."""
     return channel_columns(tanks)
 
 
@@ -329,19 +329,25 @@ def _message(prep: Prepared, i: int, lay: StateLayout) -> tuple[str, str]:
 
 
 def results_from(prep: Prepared) -> list[FlightResult]:
-    """FlightResult of each vehicle of a propagated batch."""
+    """FlightResult of each vehicle of a propagated batch. The recorded channels (and ``t_s``)
+    are read-only views of the batch's record ``prep.rec``, which they keep alive."""
     tanks = prep.batch.tanks
     cmap = channel_map(tanks)
     lay = StateLayout(tanks)
     out = []
     for i in range(prep.batch.n):
-        rows = prep.rec[i, : int(prep.n_rec[i])]
-        ch = {name: rows[:, col].copy() for name, col in cmap.items()}
+        # the flight's (record_size, samples) block of the batch's record: each channel is a
+        # row of it, a contiguous view (no copy: the ~90 copies per flight cost ~1.5 ms, most
+        # of it the allocator's fresh pages; the record is written once and not touched after)
+        cols = prep.rec[i, :, : int(prep.n_rec[i])]
+        n_s = cols.shape[1]
+        cols.flags.writeable = False
+        ch = {name: cols[col] for name, col in cmap.items()}
         ch.pop("time_s")
-        ch["latitude_rad"] = np.arctan2(rows[:, 1 + lay.size + DG_SLAT], rows[:, 1 + lay.size + DG_CLAT])
+        ch["latitude_rad"] = np.arctan2(cols[1 + lay.size + DG_SLAT], cols[1 + lay.size + DG_CLAT])
         # Earth-fixed longitude: ECI = ECEF at t = 0, the Earth turns at EARTH_RATE
         we = float(prep.batch.P[i, P_EARTH_RATE])
-        lon = np.arctan2(rows[:, 1 + lay.pos.start + 1], rows[:, 1 + lay.pos.start]) - we * rows[:, 0]
+        lon = np.arctan2(cols[1 + lay.pos.start + 1], cols[1 + lay.pos.start]) - we * cols[0]
         ch["longitude_rad"] = (lon + np.pi) % (2.0 * np.pi) - np.pi
         status, msg = _message(prep, i, lay)
         att = np.sqrt(ch["attitude_error_roll_rad"] ** 2 + ch["attitude_error_pitch_rad"] ** 2
@@ -352,11 +358,11 @@ def results_from(prep: Prepared) -> list[FlightResult]:
 
         summ = {
             "burnout_time_s": float(prep.batch.burnout_s[i]) if (status == "ok" and prep.t_end[i] >= prep.batch.burnout_s[i] - 1e-9) else float("nan"),
-            "final_time_s": float(rows[-1, 0]) if len(rows) else float("nan"),
-            "altitude_m": float(ch["altitude_m"][-1]) if len(rows) else float("nan"),
-            "speed_m_s": float(ch["speed_m_s"][-1]) if len(rows) else float("nan"),
-            "inertial_speed_m_s": float(ch["inertial_speed_m_s"][-1]) if len(rows) else float("nan"),
-            "mach": float(ch["mach"][-1]) if len(rows) else float("nan"),
+            "final_time_s": float(cols[0, -1]) if n_s else float("nan"),
+            "altitude_m": float(ch["altitude_m"][-1]) if n_s else float("nan"),
+            "speed_m_s": float(ch["speed_m_s"][-1]) if n_s else float("nan"),
+            "inertial_speed_m_s": float(ch["inertial_speed_m_s"][-1]) if n_s else float("nan"),
+            "mach": float(ch["mach"][-1]) if n_s else float("nan"),
             "max_q_pa": mx(ch["q_pa"]),
             "max_attitude_error_deg": math.degrees(mx(att)),
             "max_roll_rate_deg_s": math.degrees(mx(np.abs(ch["roll_rate_rad_s"]))),
@@ -366,7 +372,7 @@ def results_from(prep: Prepared) -> list[FlightResult]:
             amp = np.hypot(ch[f"tank.{t}.y_m"], ch[f"tank.{t}.z_m"])
             summ[f"tank.{t}.max_slosh_amplitude_m"] = mx(amp)
             summ[f"tank.{t}.radius_m"] = float(prep.batch.TP[i, k, TP_RADIUS])
-        out.append(FlightResult(status=status, message=msg, t_s=rows[:, 0].copy(), channels=ch,
+        out.append(FlightResult(status=status, message=msg, t_s=cols[0], channels=ch,
                                 summary=summ, tanks=tanks))
     return out
 

@@ -29,6 +29,12 @@ from distributed.diagnostics.plugin import WorkerPlugin
 from montecarlo.parent_watch import die_with_parent
 
 
+def _drop_heartbeat_failures(record: logging.LogRecord) -> bool:
+    """A :mod:`logging` filter: False for a worker's "Failed to communicate with scheduler
+    during heartbeat" (the campaign's own scheduler closing), True for everything else."""
+    return not str(record.msg).startswith("Failed to communicate with scheduler during heartbeat")
+
+
 class DieWithCampaign(WorkerPlugin):
     """Exit this worker when the process ``campaign_pid`` (its parent) dies; leave Ctrl-C
     and the reporting of lost work to the campaign process."""
@@ -50,3 +56,7 @@ class DieWithCampaign(WorkerPlugin):
         # process is the campaign's own, so its Dask warnings (tasks cancelled while the
         # campaign stops) stay out of the campaign's stderr.
         logging.getLogger("distributed").setLevel(logging.ERROR)
+        # and the one error a worker logs when the campaign closes the scheduler (which lives
+        # in the campaign process) between two of its heartbeats: a traceback of ~30 lines
+        # after the campaign's own one-line report (seen in ~1 of 20 SIGTERMs under load)
+        logging.getLogger("distributed.worker").addFilter(_drop_heartbeat_failures)

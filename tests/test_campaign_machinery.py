@@ -275,3 +275,28 @@ def test_stored_tables_encode_only_non_float_columns_as_dictionaries(tmp_path):
     assert not any("DICTIONARY" in e for e in enc["t_s"] + enc["y_m"]), enc
     assert any("DICTIONARY" in e for e in enc["model"]), enc
     assert pq.read_table(out).select(table.column_names).to_pydict() == table.to_pydict()
+
+
+def test_results_are_read_only_views_of_the_record():
+    """``results_from`` hands out each channel as a read-only view of the batch's record
+    (its ~90 copies per flight were ~1.5 ms, most of it fresh pages): the same values as the
+    copies it replaced, and no result can write into another's record."""
+    from delta_sim import sim
+    from delta_sim.kernel_interface import channel_columns
+
+    vs = [load_vehicle(ROOT / "vehicles" / "representative_booster.yaml")] * 2
+    prep = sim.prepare(vs, slosh_model="bauer", duration_s=1.0)
+    sim.run_prepared(prep)
+    results = sim.results_from(prep)
+    cols = channel_columns(prep.batch.tanks)
+    for i, r in enumerate(results):
+        n = int(prep.n_rec[i])
+        assert len(r.t_s) == n == 21  # 0 to 1 s at the default 20 Hz
+        for name, col in cols.items():
+            if name == "time_s":
+                continue
+            a = r.channels[name]
+            np.testing.assert_array_equal(a, prep.rec[i, col, :n].copy())
+            assert np.shares_memory(a, prep.rec) and not a.flags.writeable
+        with pytest.raises(ValueError):
+            r.channels["altitude_m"][0] = 0.0

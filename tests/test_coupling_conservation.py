@@ -76,7 +76,7 @@ def invariants(prep, res, lay, model: str):
     drift is compared. The bulk translation is removed so that the slosh exchange dominates."""
     mid = MODEL_IDS[model]
     ns = lay.size
-    rows = prep.rec[0, : prep.n_rec[0]]
+    rows = prep.rec[0, :, : prep.n_rec[0]].T  # (samples, record_size)
     c = res.channels
     out = []
     for j in range(rows.shape[0]):

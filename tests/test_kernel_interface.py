@@ -102,7 +102,7 @@ def test_the_prepared_arrays_have_the_declared_dimensions():
             assert v.ndim == a.ndim and v.dtype == (np.int64 if a.dtype == "i8" else np.float64), a.name
     assert b.P.shape[1] == ki.VEHICLE.size and b.TP.shape[2] == ki.TANK.size
     assert b.aero.shape[2] == ki.AERO_TABLE.size and b.man.shape[2] == ki.MANOEUVRE.size
-    assert prep.rec.shape[2] == ki.record_size(2)
+    assert prep.rec.shape[1] == ki.record_size(2)
 
 
 def test_no_module_makes_names_through_globals():

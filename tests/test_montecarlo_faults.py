@@ -520,3 +520,20 @@ def test_the_last_dask_worker_lost_is_one_interruption(reference, tmp_path, monk
     assert "no worker for 3 s" in msg and "--resume" in msg and "\n" not in msg and exc.value.exit_status == 1
     s = run_campaign(c, out, workers=1, backend=FAKE, progress=False, resume=True)
     assert_same_as_reference(reference, out, s.runs)
+
+
+def test_the_campaigns_dask_workers_drop_only_the_closing_schedulers_heartbeat_error():
+    """The campaign's own workers keep the error a worker logs when the campaign closes the
+    scheduler between two heartbeats (a ~30-line traceback after the one-line report, seen
+    in ~1 of 20 SIGTERMs of test_interrupt_ends_with_one_line_and_resume_finishes[sigterm-dask])
+    out of the campaign's stderr, and nothing else."""
+    import logging
+
+    from montecarlo.dask_plugin import _drop_heartbeat_failures
+
+    def rec(msg):
+        return logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, msg, None, None)
+
+    assert not _drop_heartbeat_failures(rec("Failed to communicate with scheduler during heartbeat."))
+    assert _drop_heartbeat_failures(rec("Compute Failed"))
+    assert _drop_heartbeat_failures(rec("Failed to deserialize task"))

@@ -206,19 +206,22 @@ def flight_computer(t, s, P, pitch, man, ap_t, ap_m, disc):
 
 
 @kernel(refcount=False, python_entry=False)
-def _record(t, x, disc, diag, rec_row):
-    """One recorded row (t, state, diag, disc[0:DISC_RECORDED]); the caller has just evaluated
+def _record(t, x, disc, diag, rec, r):
+    """Recorded sample ``r`` (t, state, diag, disc[0:DISC_RECORDED]) into column r of one
+    vehicle's record ``rec`` (record_size, K); the caller has just evaluated
     :func:`vehicle_rhs` (RHS_FULL) at (t, x) to fill ``diag``. (The RHS call stays in
-    :func:`propagate`: a second function linking the RHS cost ~0.5 s of compilation.)"""
+    :func:`propagate`: a second function linking the RHS cost ~0.5 s of compilation.) Column
+    by column so that each channel is contiguous: :func:`delta_sim.sim.results_from` copies
+    them out, which row by row (one cache line per value) cost ~1.8 ms per flight."""
     ns = x.shape[0]
     nd = diag.shape[0]
-    rec_row[0] = t
+    rec[0, r] = t
     for j in range(ns):
-        rec_row[1 + j] = x[j]
+        rec[1 + j, r] = x[j]
     for j in range(nd):
-        rec_row[1 + ns + j] = diag[j]
+        rec[1 + ns + j, r] = diag[j]
     for j in range(DISC_RECORDED):
-        rec_row[1 + ns + nd + j] = disc[j]
+        rec[1 + ns + nd + j, r] = disc[j]
 
 
 @kernel(inline=True)
@@ -237,8 +240,8 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
 
     X (N, NS) states, DISC (N, ND) flight-computer states, status/fail_code (N,) int,
     fail_t (N,) s, n_done/n_total (N,) int steps, h_last (N,) the last step's length, s
-    (shorter when the end time is not a multiple of dt); rec (N, K, NR) recorded rows
-    (t, state, diag, disc[0:DISC_RECORDED]), n_rec (N,) rows used; ws (N, W), diag (N, NDG) scratch
+    (shorter when the end time is not a multiple of dt); rec (N, NR, K) recorded samples (one column each)
+    (t, state, diag, disc[0:DISC_RECORDED]), n_rec (N,) samples used; ws (N, W), diag (N, NDG) scratch
     (ws zeros before a vehicle's first step); rk (6, NS) scratch (the RK4 stages).
 
     Compiled without numba's reference counting (``_nrt=False``, as the functions it calls
@@ -277,7 +280,8 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
             flight_computer(0.0, x, p, pi, mi, ati, ami, disc)
             vehicle_rhs(model, 0.0, x, p, tp, tt, ae, th, wi, disc[D_CMD_PITCH], disc[D_CMD_YAW],
                         disc[D_CMD_ROLL], k1, dg, w, full)
-            _record(0.0, x, disc, dg, rec[i, 0])
+            # n_rec[i] is 0 here; an int64, where a literal 0 would compile a second _record
+            _record(0.0, x, disc, dg, rec[i], n_rec[i])
             n_rec[i] = 1
         stop = min(n_done[i] + n_chunk, n_total[i])
         step = n_done[i]
@@ -323,7 +327,7 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
                 # step; a slosh kernel's non-finite output contaminates every derivative
                 # through the coupled solve, so it is checked first
                 vehicle_rhs(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, k1, dg, w, full)
-                _record(t, x_prev, disc, dg, rec[i, rec.shape[1] - 1])
+                _record(t, x_prev, disc, dg, rec[i], rec.shape[2] - 1)
                 if dg[DG_BAD_TANK] > 0:
                     bad = TANK_FAIL + int(dg[DG_BAD_TANK]) - 1
                 else:
@@ -338,10 +342,10 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
             last = step == n_total[i] or cut
             if step % rec_every == 0 or last:
                 r = n_rec[i]
-                if r < rec.shape[1]:
+                if r < rec.shape[2]:
                     vehicle_rhs(model, t_new, x, p, tp, tt, ae, th, wi, disc[D_CMD_PITCH], disc[D_CMD_YAW],
                                 disc[D_CMD_ROLL], k1, dg, w, full)
-                    _record(t_new, x, disc, dg, rec[i, r])
+                    _record(t_new, x, disc, dg, rec[i], r)
                     n_rec[i] = r + 1
                 if dg[DG_ALT] < p[P_ALT_FLOOR] and t_new > 1.0:
                     status[i] = LIMITS
