@@ -337,8 +337,8 @@ def results_from(prep: Prepared) -> list[FlightResult]:
     out = []
     for i in range(prep.batch.n):
         # the flight's (record_size, samples) block of the batch's record: each channel is a
-        # row of it, a contiguous view (no copy: the ~90 copies per flight cost ~1.5 ms, most
-        # of it the allocator's fresh pages; the record is written once and not touched after)
+        # row of it, a contiguous view (no copy: the ~90 copies per flight cost ~1.2-1.4 ms in
+        # a campaign's loop; the record is written once and not touched after)
         cols = prep.rec[i, :, : int(prep.n_rec[i])]
         n_s = cols.shape[1]
         cols.flags.writeable = False

@@ -211,8 +211,8 @@ def _record(t, x, disc, diag, rec, r):
     vehicle's record ``rec`` (record_size, K); the caller has just evaluated
     :func:`vehicle_rhs` (RHS_FULL) at (t, x) to fill ``diag``. (The RHS call stays in
     :func:`propagate`: a second function linking the RHS cost ~0.5 s of compilation.) Column
-    by column so that each channel is contiguous: :func:`delta_sim.sim.results_from` copies
-    them out, which row by row (one cache line per value) cost ~1.8 ms per flight."""
+    by column so that each channel is contiguous: :func:`delta_sim.sim.results_from` hands
+    the channels out as views instead of copying ~90 of them per flight (~1.2-1.4 ms)."""
     ns = x.shape[0]
     nd = diag.shape[0]
     rec[0, r] = t
