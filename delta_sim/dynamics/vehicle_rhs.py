@@ -163,9 +163,9 @@ def atan2_fast(y, x):
     """``atan2(y, x)`` to double precision; the Taylor series of ``atan(y / x)`` where
     ``0 < |y| <= x / 4`` (the angles of attack and sideslip of powered flight: the first term
     left out, ``(y/x)^27 / 27``, is below 1e-17 of the sum), libm elsewhere (also for y = +-0,
-    whose sign libm keeps, and x = inf). libm's atan2 was ~6 % of a booster flight's instructions (two calls
-    per RHS evaluation, ~140 instructions each); this is ~20. Within 1 ulp of libm on random
-    angles (tests/test_vehicle_physics.py)."""
+    whose sign libm keeps, and x = inf). libm's atan2 was ~6 % of a booster flight's
+    instructions (two calls per RHS evaluation, ~140 instructions each); this is ~20. Within
+    1 ulp of libm on random angles (tests/test_vehicle_physics.py)."""
     if 0.0 < x < math.inf and 0.0 < abs(y) <= 0.25 * x:
         t = y / x
         t2 = t * t
