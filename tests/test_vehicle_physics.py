@@ -24,7 +24,7 @@ from delta_sim.vehicle.mass_properties import (
     tank_fill_py,
 )
 from delta_sim.vehicle.propulsion import (
-    G0, burnout_time, flow_fractions, table_bracket, table_bracket_from, table_interp2, throttle_integral,
+    G0, burnout_time, flow_fractions, table_bracket, table_bracket_from, table_interp2_from, throttle_integral,
     throttle_table,
 )
 
@@ -100,7 +100,8 @@ def _ulps(a, b):
 def test_fast_trigonometry_is_within_2_ulp_of_libm():
     """The RHS's own sin/cos (gimbal angles) and atan2 (angles of attack and sideslip):
     Taylor series inside their ranges, libm outside; within 2 ulp of libm on 2e5 random
-    arguments each (1 ulp measured), across the switch-over (|x| = 0.25 rad, |y| = x / 4) and beyond it."""
+    arguments each (1 ulp measured), across the switch-over (|x| = 0.25 rad, |y| = x / 4)
+    and beyond it."""
     rng = np.random.default_rng(15)
     x = np.concatenate([rng.uniform(-0.3, 0.3, 100_000), rng.uniform(-1e-3, 1e-3, 50_000),
                         rng.uniform(-3.0, 3.0, 50_000)])
@@ -123,12 +124,15 @@ def test_fast_trigonometry_is_within_2_ulp_of_libm():
 
 
 def test_wind_interpolation_equals_environment_wind_en():
+    """The RHS's wind lookup (each call starting from the previous call's segment, as in
+    flight) against environment.wind.wind_en."""
     v = load_vehicle(BOOSTER).model.wind
     tab = np.column_stack([v.altitude_m, v.east_m_s, v.north_m_s]).astype(float)
     alt = np.asarray(v.altitude_m, dtype=float)
     e_t, n_t = np.asarray(v.east_m_s, float), np.asarray(v.north_m_s, float)
+    seg = -1
     for h in np.concatenate([[-100.0, 0.0, 30000.0, 5e4], np.linspace(0, 30000, 97)]):
-        ours = table_interp2(h, tab, len(alt), 1, 2)
+        *ours, seg = table_interp2_from(h, tab, len(alt), 1, 2, seg)
         ref = wind_en(h, alt, e_t, n_t)
         assert ours[0] == pytest.approx(ref[0], rel=1e-14, abs=1e-14)
         assert ours[1] == pytest.approx(ref[1], rel=1e-14, abs=1e-14)

@@ -24,32 +24,34 @@ G0 = 9.80665
 def table_bracket(x, table, n):
     """Rows ``lo, hi`` of ``table[:n]`` around x (by bisection on column 0) and the weight
     ``w`` of row hi; outside the table both rows are the end row and w = 0 (held)."""
-    if x <= table[0, 0]:
-        return 0, 0, 0.0
-    if x >= table[n - 1, 0]:
-        return n - 1, n - 1, 0.0
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if table[mid, 0] <= x:
-            lo = mid
-        else:
-            hi = mid
-    return lo, hi, (x - table[lo, 0]) / (table[hi, 0] - table[lo, 0])
+    return table_bracket_from(x, table, n, -1)
 
 
 @kernel
 def table_bracket_from(x, table, n, guess):
-    """:func:`table_bracket`, trying the segment ``guess`` (a row index) first: the same
-    ``(lo, hi, w)`` bit for bit (in a strictly increasing column 0, as the schema requires,
-    the one segment with x strictly inside it is the one the bisection finds), with the
-    bisection only when x has left that segment or sits on a row. The RHS passes the previous
-    evaluation's ``lo``: its Mach, altitude and tank volumes move by a small part of a
-    segment per evaluation (~10 % of the table lookups' instructions were the bisections)."""
+    """:func:`table_bracket`, trying the segment ``guess`` (a row index; -1 for none) first:
+    the same ``(lo, hi, w)`` bit for bit (in a strictly increasing column 0, as the schema
+    requires, the one segment with x strictly inside it is the one the bisection finds), with
+    the bisection only when x has left that segment or sits on a row. The RHS passes the
+    previous evaluation's ``lo``: its Mach, altitude and tank volumes move by a small part of
+    a segment per evaluation (~10 % of the table lookups' instructions were the bisections)."""
     if 0 <= guess < n - 1 and table[guess, 0] < x < table[guess + 1, 0]:
-        return guess, guess + 1, (x - table[guess, 0]) / (table[guess + 1, 0] - table[guess, 0])
-    return table_bracket(x, table, n)
+        lo = guess
+        hi = guess + 1
+    else:
+        if x <= table[0, 0]:
+            return 0, 0, 0.0
+        if x >= table[n - 1, 0]:
+            return n - 1, n - 1, 0.0
+        lo = 0
+        hi = n - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if table[mid, 0] <= x:
+                lo = mid
+            else:
+                hi = mid
+    return lo, hi, (x - table[lo, 0]) / (table[hi, 0] - table[lo, 0])
 
 
 @kernel
@@ -73,16 +75,10 @@ def table_slope(x, table, n, col):
 
 
 @kernel
-def table_interp2(x, table, n, c1, c2):
-    """:func:`table_interp` of two columns with one bisection."""
-    v1, v2, _ = table_interp2_from(x, table, n, c1, c2, -1)
-    return v1, v2
-
-
-@kernel
 def table_interp2_from(x, table, n, c1, c2, guess):
-    """:func:`table_interp2` from the segment ``guess`` (:func:`table_bracket_from`); also
-    returns the segment's first row, the next call's guess."""
+    """:func:`table_interp` of two columns with one bracketing, from the segment ``guess``
+    (:func:`table_bracket_from`; -1 for none); also returns the segment's first row, the next
+    call's guess."""
     lo, hi, w = table_bracket_from(x, table, n, guess)
     return (table[lo, c1] + w * (table[hi, c1] - table[lo, c1]),
             table[lo, c2] + w * (table[hi, c2] - table[lo, c2]), lo)
