@@ -16,6 +16,8 @@ The flight ends at first-stage burnout (or at ``duration_s`` if earlier).
 from __future__ import annotations
 
 import math
+import sys
+import threading
 from dataclasses import dataclass, field, replace
 from typing import Callable, Optional
 
@@ -222,6 +224,72 @@ def flight_facts(vehicle: Vehicle, *, slosh_model: str, duration_s, dt_s: float,
             "slosh_period_max_s": period, "forcing_s": max(forcing, default=0.0), "autopilot_rate_hz": rate}
 
 
+class RecordPool:
+    """Memory for the batches' records, reused once no result views it any more.
+
+    A campaign chunk's record is ~19 MB (8 flights x 92 channels x 3,200 samples), and a
+    fresh allocation of it is new pages for the kernel to fault in: on the 2-core box (a
+    virtual machine) that cost 20-350 ms per chunk in a campaign's loop against 2-3 ms for
+    pages already touched (issue 15; docs/vehicle.md section 8). The results of a flight are
+    views of its record (:func:`results_from`), so a buffer is free exactly when nothing but
+    this pool refers to it: CPython's reference count says so (every numpy view of a
+    buffer holds a reference to it, its ``base``).
+
+    ``take(shape)`` returns a NaN-filled float64 array of that shape: a view of the smallest
+    free buffer that holds it, else of a new one; then, while more than ``max_free_bytes``
+    lie idle, it releases the largest idle buffer. (Idle memory can exceed the bound between
+    two takes, when results are dropped; the next take trims it.)
+    """
+
+    def __init__(self, max_free_bytes: int = 256 * 2**20):
+        self.max_free_bytes = int(max_free_bytes)
+        self._buffers: list[np.ndarray] = []
+        self._lock = threading.Lock()
+        # what the count reads for an array that only a list holds (2 in CPython 3.10-3.13: the
+        # list and getrefcount's argument), measured the way _free measures
+        self._unused = self._refs([np.empty(1)], 0)
+
+    @staticmethod
+    def _refs(buffers: list, i: int) -> int:
+        return sys.getrefcount(buffers[i])
+
+    def _free(self) -> list[int]:
+        return [i for i in range(len(self._buffers)) if self._refs(self._buffers, i) <= self._unused]
+
+    def take(self, shape: tuple[int, ...]) -> np.ndarray:
+        need = math.prod(shape)
+        with self._lock:
+            free = [i for i in self._free() if self._buffers[i].size >= need]
+            if free:
+                buf = self._buffers[min(free, key=lambda i: self._buffers[i].size)]
+            else:
+                buf = np.empty(need)
+                self._buffers.append(buf)
+            rec = buf[:need].reshape(shape)
+            del buf
+            idle = sorted(self._free(), key=lambda i: -self._buffers[i].size)
+            spare = sum(self._buffers[i].nbytes for i in idle)
+            drop = set()
+            for i in idle:
+                if spare <= self.max_free_bytes:
+                    break
+                spare -= self._buffers[i].nbytes
+                drop.add(i)
+            self._buffers = [b for i, b in enumerate(self._buffers) if i not in drop]
+        rec.fill(np.nan)
+        return rec
+
+    def held_bytes(self) -> tuple[int, int]:
+        """(bytes of all buffers the pool holds, of those free)."""
+        with self._lock:
+            return (sum(b.nbytes for b in self._buffers),
+                    sum(self._buffers[i].nbytes for i in self._free()))
+
+
+#: The records of :func:`prepare`.
+RECORDS = RecordPool()
+
+
 def prepare(vehicles: list[Vehicle], slosh_model: str = "bauer", duration_s: float | None = None,
             dt_s: float = 0.005, output_rate_hz: float = 20.0,
             batch: CompiledBatch | None = None, end_s: np.ndarray | None = None) -> Prepared:
@@ -259,7 +327,7 @@ def prepare(vehicles: list[Vehicle], slosh_model: str = "bauer", duration_s: flo
         batch=b, model=mid, dt=float(dt_s), ap_every=ap_every, rec_every=rec_every, t_end=t_end,
         X=b.x0.copy(), DISC=disc, status=np.zeros(n, np.int64),
         fail_code=np.zeros(n, np.int64), fail_t=np.full(n, np.nan), n_done=np.zeros(n, np.int64),
-        n_total=n_total, h_last=h_last, rec=np.full((n, record_size(nt), K), np.nan),
+        n_total=n_total, h_last=h_last, rec=RECORDS.take((n, record_size(nt), K)),
         n_rec=np.zeros(n, np.int64), ws=np.zeros((n, ws_size(nt))), diag=np.zeros((n, nd)),
     )
 

@@ -2,8 +2,9 @@
 
 Input: the slosh-mass displacement ``(y, z)`` (m) and velocity ``(ydot, zdot)`` (m/s) in the
 tank's lateral plane, sampled at times ``t`` (s, uniform), and the tank radius ``a`` (m).
-Everything is pure numpy on those arrays, so a run's flags depend on its own history only
-(never on the batch it was flown in).
+Everything is a pure function of those arrays (the per-window sums compiled, in
+:mod:`delta_sim.analysis.windows`), so a run's flags depend on its own history only (never on
+the batch it was flown in).
 
 The history is cut into windows of ``window_s`` (a few slosh periods) advanced by a quarter
 window. In each window ``W`` the displacement is taken about the window's mean position
@@ -58,7 +59,8 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+
+from delta_sim.analysis.windows import envelope_fits, window_measures
 
 
 @dataclass(frozen=True)
@@ -150,38 +152,16 @@ def window_metrics(t, y, z, ydot, zdot, window_s: float) -> WindowMetrics:
     if len(t) < n_w:
         e = np.empty(0)
         return WindowMetrics(e, e, e, e, e, e, e)
-    y, z, yd, zd = (np.asarray(a, dtype=float) for a in (y, z, ydot, zdot))
-
-    def win(a):
-        return sliding_window_view(a, n_w)[::hop]
-
+    y, z, yd, zd = (np.ascontiguousarray(a, dtype=float) for a in (y, z, ydot, zdot))
     # Deviations from each window's mean position: a quasi-steady offset of the slosh mass
-    # (a steady lateral acceleration) is not slosh motion.
-    yw, zw = win(y), win(z)
-    dy = yw - yw.mean(axis=1, keepdims=True)
-    dz = zw - zw.mean(axis=1, keepdims=True)
-    ydw, zdw = win(yd), win(zd)
-    rho_s = np.hypot(dy, dz)
-    lz = (dy * zdw - dz * ydw).sum(axis=1)
-    norm = (rho_s * np.hypot(ydw, zdw)).sum(axis=1)
-    swirl = np.divide(lz, norm, out=np.zeros_like(lz), where=norm > 0.0)
-    syy = (dy * dy).mean(axis=1)
-    szz = (dz * dz).mean(axis=1)
-    syz = (dy * dz).mean(axis=1)
-    half_tr = 0.5 * (syy + szz)
-    disc = np.sqrt((0.5 * (syy - szz)) ** 2 + syz * syz)
-    lmax = half_tr + disc
-    lmin = np.maximum(half_tr - disc, 0.0)
-    q = np.sqrt(np.divide(lmin, lmax, out=np.zeros_like(lmax), where=lmax > 0.0))
-    rmean = rho_s.mean(axis=1)
-    rho = np.sqrt(syy + szz)
+    # (a steady lateral acceleration) is not slosh motion (compiled: delta_sim.analysis.windows).
+    swirl, q, rho, rmean, envelope = window_measures(y, z, yd, zd, n_w, hop)
     lag = max(n_w // hop, 1)  # windows per window length: compare with the previous one
     change = np.full_like(rho, np.inf)
     prev, cur = rho[:-lag], rho[lag:]
     big = np.maximum(prev, cur)
     change[lag:] = np.divide(np.abs(cur - prev), big, out=np.full_like(big, np.inf), where=big > 0.0)
-    envelope = win(np.hypot(y, z)).max(axis=1)
-    starts = np.arange(len(lz)) * hop
+    starts = np.arange(len(swirl)) * hop
     return WindowMetrics(
         t_s=t[starts],
         t_end_s=t[starts + n_w - 1],
@@ -220,19 +200,9 @@ def envelope_growth(t_s: np.ndarray, envelope_m: np.ndarray, span_s: float) -> t
     m = max(int(round(span_s / step)) + 1, 3)
     if n < m:
         return e, e, e, e, e.astype(bool)
-    with np.errstate(divide="ignore"):
-        ln = np.log(np.maximum(envelope_m, 1e-300))
-    tw = sliding_window_view(t_s, m)
-    lw = sliding_window_view(ln, m)
-    tc = tw - tw.mean(axis=1, keepdims=True)
-    lc = lw - lw.mean(axis=1, keepdims=True)
-    stt = (tc * tc).sum(axis=1)
-    sll = (lc * lc).sum(axis=1)
-    stl = (tc * lc).sum(axis=1)
-    sigma = stl / stt
-    r2 = np.divide(stl * stl, stt * sll, out=np.zeros_like(sll), where=sll > 0.0)
-    ew = sliding_window_view(envelope_m, m)
-    return tw[:, 0], sigma, r2, ew.min(axis=1), ew[:, -1] >= ew.max(axis=1)
+    t_s = np.ascontiguousarray(t_s, dtype=float)
+    sigma, r2, env_min, at_end = envelope_fits(t_s, np.ascontiguousarray(envelope_m, dtype=float), m)
+    return t_s[:len(sigma)], sigma, r2, env_min, at_end
 
 
 def detect_tank(t, y, z, ydot, zdot, radius_m: float, th: Thresholds = Thresholds()) -> TankFlags:

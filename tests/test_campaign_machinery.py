@@ -300,3 +300,53 @@ def test_results_are_read_only_views_of_the_record():
             assert np.shares_memory(a, prep.rec) and not a.flags.writeable
         with pytest.raises(ValueError):
             r.channels["altitude_m"][0] = 0.0
+
+
+def test_record_memory_is_reused_only_when_no_result_views_it():
+    """The records come from a pool (``delta_sim.sim.RecordPool``: fresh pages cost 20-350 ms
+    per campaign chunk on the 2-core box): a record some result still views is never handed
+    out again, so earlier results keep their values; once the results are gone, the next
+    batch reuses the memory; and idle memory stays within the pool's bound."""
+    import gc
+
+    from delta_sim import sim
+
+    pool = sim.RecordPool(max_free_bytes=3 * 8 * 1000)
+    a = pool.take((2, 10, 50))
+    assert a.shape == (2, 10, 50) and np.isnan(a).all()
+    a[:] = 1.0
+    view = a[1, 3]  # as a FlightResult's channel is
+    del a
+    b = pool.take((2, 10, 50))
+    assert not np.shares_memory(b, view) and np.isnan(b).all() and (view == 1.0).all()
+    address = b.__array_interface__["data"][0]
+    del b
+    c = pool.take((1, 10, 50))  # smaller: a view of the free buffer
+    assert c.__array_interface__["data"][0] == address and np.isnan(c).all()
+    del view, c
+    gc.collect()
+    held, free = pool.held_bytes()
+    assert held == free == 2 * 8000
+    d = pool.take((3, 10, 50))  # larger than both free buffers: a third one
+    e = pool.take((3, 10, 50))  # and a fourth
+    del d, e
+    assert pool.held_bytes() == (40000, 40000)
+    f = pool.take((1, 10, 50))  # a take releases idle buffers beyond the bound, the largest first
+    # the smallest free buffer (8000 B) serves it; idle 8000 + 2 x 12000 > 24000: one 12000 goes
+    assert pool.held_bytes() == (28000, 20000)
+    del f
+
+    # the propagator's own pool: a result kept across later batches is untouched by them
+    vs = [load_vehicle(ROOT / "vehicles" / "representative_booster.yaml")] * 2
+    kept = sim.simulate(vs, slosh_model="bauer", duration_s=0.5)
+    before = {k: v.copy() for k, v in kept[1].channels.items()}
+    for model in ("pendulum", "bauer", "none"):
+        sim.simulate(vs, slosh_model=model, duration_s=0.5)
+    for k, v in before.items():
+        np.testing.assert_array_equal(kept[1].channels[k], v, err_msg=k)
+    assert any(kept[0].t_s.base is b for b in sim.RECORDS._buffers)  # a view of a pool buffer
+    owners = [id(b) for b in sim.RECORDS._buffers]  # ids only: a reference would keep them busy
+    del kept, before
+    gc.collect()
+    again = sim.simulate(vs, slosh_model="bauer", duration_s=0.5)
+    assert id(again[0].t_s.base) in owners  # the memory was reused, not allocated again

@@ -192,3 +192,57 @@ def test_circle_and_ellipse_measures():
     assert np.allclose(wm.swirl, expected, rtol=2e-3)  # windows hold 314 or 315 samples of a period
     assert np.allclose(-window_metrics(t, y, -z, yd, -zd, math.pi).swirl, wm.swirl)
     assert np.all(wm.amplitude_change[4:] < 1e-2)  # steady
+
+
+def _numpy_window_measures(y, z, yd, zd, n_w, hop):
+    """The window measures written with numpy on sliding-window views (the detector's form
+    before it was compiled, issue 15): an independent evaluation of the same definitions."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    def win(a):
+        return sliding_window_view(a, n_w)[::hop]
+
+    yw, zw = win(y), win(z)
+    dy, dz = yw - yw.mean(axis=1, keepdims=True), zw - zw.mean(axis=1, keepdims=True)
+    rho = np.hypot(dy, dz)
+    lz = (dy * win(zd) - dz * win(yd)).sum(axis=1)
+    norm = (rho * np.hypot(win(yd), win(zd))).sum(axis=1)
+    syy, szz, syz = (dy * dy).mean(axis=1), (dz * dz).mean(axis=1), (dy * dz).mean(axis=1)
+    half, disc = 0.5 * (syy + szz), np.sqrt((0.5 * (syy - szz)) ** 2 + syz * syz)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        swirl = np.where(norm > 0, lz / norm, 0.0)
+        q = np.where(half + disc > 0, np.sqrt(np.maximum(half - disc, 0.0) / (half + disc)), 0.0)
+    return swirl, q, np.sqrt(syy + szz), rho.mean(axis=1), win(np.hypot(y, z)).max(axis=1)
+
+
+def test_compiled_window_measures_equal_the_numpy_forms(hutton):
+    # Equivalence of code paths on the three Hutton histories (rotary, chaotic, rotary) and
+    # a planar one through the axis: the compiled sums run in another order than numpy's
+    # pairwise ones, so agreement is to round-off (the swirl and axis ratio are O(1)).
+    from delta_sim.analysis.windows import envelope_fits, window_measures
+
+    t, h = hutton
+    planar = np.stack([h["fig4"][:, 0], 0.0 * h["fig4"][:, 0], h["fig4"][:, 2], 0.0 * h["fig4"][:, 2]], axis=1)
+    n_w = int(round(TH.window_s / (t[1] - t[0])))
+    hop = n_w // 4
+    for s in (*h.values(), planar):
+        cols = [np.ascontiguousarray(s[:, j]) for j in range(4)]
+        got = window_measures(*cols, n_w, hop)
+        want = _numpy_window_measures(*cols, n_w, hop)
+        assert len(got[0]) == (len(t) - n_w) // hop + 1
+        for g, w, scale in zip(got, want, (1.0, 1.0, A, A, A)):
+            np.testing.assert_allclose(g, w, rtol=0, atol=1e-13 * scale)
+    assert np.all(window_measures(*[np.ascontiguousarray(planar[:, j]) for j in range(4)], n_w, hop)[1] == 0.0)
+    # the envelope fits against numpy's least squares on each span (polyfit: another method)
+    wm = window_metrics(t, *h["fig6"].T, TH.window_s)
+    m = 9
+    sigma, r2, emin, at_end = envelope_fits(wm.t_s, wm.envelope_m, m)
+    assert len(sigma) == len(wm.t_s) - m + 1
+    for j in range(0, len(sigma), 37):
+        tt, ln = wm.t_s[j:j + m], np.log(wm.envelope_m[j:j + m])
+        slope, icpt = np.polyfit(tt, ln, 1)
+        res = ln - (slope * tt + icpt)
+        assert sigma[j] == pytest.approx(slope, rel=1e-9, abs=1e-12)
+        assert r2[j] == pytest.approx(1.0 - (res @ res) / np.sum((ln - ln.mean()) ** 2), rel=1e-9, abs=1e-12)
+        assert emin[j] == wm.envelope_m[j:j + m].min()
+        assert at_end[j] == (wm.envelope_m[j + m - 1] == wm.envelope_m[j:j + m].max())
