@@ -15,7 +15,11 @@ In one invocation, after a warm-up (numba compilation / cache load excluded):
 3. **campaign**: the whole campaign in this process (``workers=1``: sampling, vehicle
    building, flights, detection, tables, parquet parts, manifest, consolidation) ->
    flights per second, and the machinery's cost ``(campaign - flights only) / flights only``
-   (the target is < 10 %), with the per-stage wall times the chunks record.
+   (the target is < 10 %), with the per-stage wall times the chunks record; and that cost
+   split into its once-per-campaign part (``ResultStore.open`` and ``consolidate``, timed by
+   wrappers this benchmark installs) and the rest per draw, projected to the target's 1000
+   draws (``(1000 x per draw + once) / (1000 x flights per draw)``): at 24 draws the
+   once-per-campaign part weighs ~40 times what it does at 1000.
 
 4. **wall time**: the campaign file's first ``--wall-draws`` draws (default 1000: the
    target "1000 paired draws in under 60 s on the 2-core machine", issue 15) through
@@ -67,6 +71,30 @@ from montecarlo.engine import plan_chunks, run_campaign  # noqa: E402
 from montecarlo.runner import RealBackend  # noqa: E402
 from montecarlo.sampling import dispersed_mapping  # noqa: E402
 from montecarlo.schema import load_campaign  # noqa: E402
+
+
+#: CPU seconds of the campaign's once-per-campaign work (opening its directory and consolidating
+#: runs.parquet at the end), summed by the wrappers :func:`time_fixed_costs` installs
+FIXED_S = [0.0]
+
+
+def time_fixed_costs() -> None:
+    """Time ``ResultStore.open`` and ``ResultStore.consolidate`` (this process only): the part
+    of the machinery that does not grow with the draws, so that the per-draw part can be
+    projected to the target's 1000 draws."""
+    from montecarlo.store import ResultStore
+
+    def timed(f):
+        def g(*a, **k):
+            t0 = time.process_time()
+            try:
+                return f(*a, **k)
+            finally:
+                FIXED_S[0] += time.process_time() - t0
+        return g
+
+    ResultStore.open = classmethod(timed(ResultStore.open.__func__))
+    ResultStore.consolidate = timed(ResultStore.consolidate)
 
 
 def flights_only(campaign, chunks, backend, vehicles) -> float:
@@ -293,15 +321,18 @@ def main() -> None:
         warm = dataclasses.replace(c, spec=c.spec.model_copy(update={"draws": 1}))
         run_campaign(warm, Path(tmp) / "w", workers=1, progress=False)
 
-    single, only, camp, stages, c_ref = [], [], [], [], []
+    time_fixed_costs()
+    single, only, camp, fixed, stages, c_ref = [], [], [], [], [], []
     for _ in range(args.repeats):
         c_ref.append(c_flight_s(c_exe))
         single.append(single_flights(c, backend, 2))
         only.append(flights_only(c, chunks, backend, vehicles))
         with tempfile.TemporaryDirectory() as tmp:
+            FIXED_S[0] = 0.0
             t0 = time.process_time()
             s = run_campaign(c, Path(tmp) / "o", workers=1, progress=False)
             camp.append(time.process_time() - t0)
+            fixed.append(FIXED_S[0])
 
             m = json.loads((Path(tmp) / "o" / "manifest.json").read_text())
             st: dict = {}
@@ -322,6 +353,12 @@ def main() -> None:
     print(f"flights only (the batches) : {n_flights / t_only:8.2f} flights / CPU-s  ({t_only:.2f} s)")
     print(f"campaign (all machinery)   : {n_flights / t_camp:8.2f} flights / CPU-s  ({t_camp:.2f} s)")
     print(f"machinery cost over the flights: {100.0 * (t_camp - t_only) / t_only:+.1f} %  (target < 10 %)")
+    # per repetition: the machinery less its once-per-campaign part, per draw; projected to 1000
+    per_draw = statistics.median((cp - on - fx) / args.draws for cp, on, fx in zip(camp, only, fixed))
+    t_fixed = statistics.median(fixed)
+    share_1000 = 100.0 * (1000 * per_draw + t_fixed) / (1000 * t_only / args.draws)
+    print(f"  of which once per campaign (open + consolidate): {t_fixed:.3f} s; the rest "
+          f"{per_draw * 1e3:.2f} ms per draw; at 1000 draws: {share_1000:+.1f} %")
     st = {k: statistics.median(d[k] for d in stages) for k in stages[0]}
     print("chunk stages (wall s, median): " + ", ".join(f"{k} {v:.3f}" for k, v in st.items()))
     print(f"  of which outside simulate: {100.0 * (st['chunks_s'] - st['flight_s']) / st['flight_s']:.1f} % "
