@@ -178,10 +178,10 @@ def test_designed_autopilot_is_linearised_on_the_production_flight(vehicle):
 
 
 def test_lift_off_speed_at_round_off_is_at_rest(vehicle, flight):
-    """The nominal flight's Earth-relative speed at lift-off is zero only to round-off (a
-    difference of two ~400 m/s ECI velocities): 1e-14 m/s must give the plant of a vehicle
-    at rest, not N_alpha / V ~ 1e16 (found when a build's round-off changed it from 0.0 to
-    9.6e-15 m/s, and the loop analysis at T = 0 lost its crossover)."""
+    """Without wind the nominal flight's airspeed at lift-off is its Earth-relative speed,
+    zero only to round-off (a difference of two ~400 m/s ECI velocities): 1e-14 m/s must give
+    the plant of a vehicle at rest, not N_alpha / V ~ 1e16 (found when a build's round-off
+    changed it from 0.0 to 9.6e-15 m/s, and the loop analysis at T = 0 lost its crossover)."""
     from types import SimpleNamespace
 
     from delta_sim.control.plant import rigid_body_pitch_matrices
@@ -189,7 +189,7 @@ def test_lift_off_speed_at_round_off_is_at_rest(vehicle, flight):
 
     def with_lift_off_speed(v0):
         ch = dict(flight.channels)
-        ch["speed_m_s"] = np.concatenate([[v0], ch["speed_m_s"][1:]])
+        ch["airspeed_m_s"] = np.concatenate([[v0], ch["airspeed_m_s"][1:]])
         return SimpleNamespace(t_s=flight.t_s, channels=ch)
 
     at_rest = plant_points_from_vehicle(vehicle, [0.0], trajectory=with_lift_off_speed(0.0))[0]
@@ -202,6 +202,25 @@ def test_lift_off_speed_at_round_off_is_at_rest(vehicle, flight):
     # a real speed is kept (0.4 m/s at 0.1 s)
     moving = plant_points_from_vehicle(vehicle, [0.0], trajectory=with_lift_off_speed(0.4))[0]
     assert moving.velocity_m_s == 0.4
+
+
+def test_plant_speed_is_air_relative(vehicle, flight):
+    """The plant's V is the air-relative speed, the one its dynamic pressure is made of (the
+    angle of attack is against the air): at 65 s, in the jet-stream winds, the flight's
+    Earth-relative speed is ~5 % higher (it was the plant's V until 2026-12-17). Checked
+    against q = rho V^2 / 2 with US 1976's density at the flight's altitude (an independent
+    route to the same speed) and against the flight's own channel."""
+    from delta_sim.environment.atmosphere import us76
+
+    t = 65.0
+    p = plant_points_from_vehicle(vehicle, [t], trajectory=flight)[0]
+    ch = {k: float(np.interp(t, flight.t_s, flight.channels[k]))
+          for k in ("airspeed_m_s", "speed_m_s", "q_pa", "altitude_m")}
+    assert p.velocity_m_s == ch["airspeed_m_s"]
+    assert p.q_pa == ch["q_pa"]
+    rho = us76(ch["altitude_m"])[2]
+    assert p.velocity_m_s == pytest.approx(math.sqrt(2.0 * p.q_pa / rho), rel=2e-3)  # samples at 10 Hz
+    assert ch["speed_m_s"] > 1.04 * p.velocity_m_s  # the Earth-relative speed is not it
 
 
 def test_plant_points_refuse_times_beyond_the_trajectory(vehicle, flight):

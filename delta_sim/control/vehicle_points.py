@@ -12,7 +12,13 @@ The nominal trajectory is a flight of the production simulator, passed in by the
 file with its own autopilot, all liquid rigid), so the guidance, Earth, gravity, atmosphere,
 wind and vehicle code are the flight's own. (It is passed in rather than flown here because
 ``delta_sim.sim`` sits above this package.) Any object with ``t_s`` and channels ``q_pa``,
-``mach``, ``speed_m_s`` and ``altitude_m`` (a :class:`delta_sim.sim.FlightResult`) serves.
+``mach``, ``airspeed_m_s`` and ``altitude_m`` (a :class:`delta_sim.sim.FlightResult`) serves.
+
+The plant's speed ``V`` is the air-relative speed (the flight's ``airspeed_m_s``, wind
+included), as its dynamic pressure and Mach number are: the angle of attack is measured
+against the air, so ``N_alpha / V`` and the ``1 / V`` of the angle-of-attack row take the
+speed the dynamic pressure was made from. (Until 2026-12-17 it was the Earth-relative
+``speed_m_s``, up to 5.2 % higher on the booster's nominal flight: docs/control.md.)
 """
 
 from __future__ import annotations
@@ -33,14 +39,15 @@ from delta_sim.vehicle.propulsion import burnout_time, throttle_table
 from delta_sim.vehicle.tank_tables import fill_of, frequency_of
 
 
-#: Earth-relative speeds of the trajectory below this are zero (the vehicle at rest on the pad).
-#: The nominal flight starts at rest, but its speed there is the difference of two ECI
-#: velocities of ~400 m/s (the pad's and the Earth's rotation), zero only to round-off: a
-#: compiled build with contracted multiply-adds gave 9.6e-15 m/s where the uncontracted one
-#: gave 0.0. The linear plant reads V = 0 as at rest (no aerodynamic term divided by V);
-#: with 1e-14 m/s and the ground wind's 6 Pa it had N_alpha / V ~ 1e16 N s/m, and the loop
-#: analysis at T = 0 came out as nonsense. 1 micrometre per second is far above that round-off
-#: and far below any speed of flight (0.4 m/s at T = 0.1 s).
+#: Air-relative speeds of the trajectory below this are zero (the vehicle at rest in still
+#: air). Without wind the nominal flight's airspeed at lift-off is its Earth-relative speed,
+#: the difference of two ECI velocities of ~400 m/s (the pad's and the Earth's rotation),
+#: zero only to round-off: a compiled build with contracted multiply-adds gave 9.6e-15 m/s
+#: where the uncontracted one gave 0.0. The linear plant reads V = 0 as at rest (no
+#: aerodynamic term divided by V); with 1e-14 m/s and a dynamic pressure of a few Pa it had
+#: N_alpha / V ~ 1e16 N s/m, and the loop analysis at T = 0 came out as nonsense. 1
+#: micrometre per second is far above that round-off and far below any speed of flight or
+#: wind (0.4 m/s at T = 0.1 s; the booster's ground wind is 3.2 m/s).
 REST_SPEED_M_S = 1e-6
 
 
@@ -76,9 +83,9 @@ def plant_points_from_vehicle(vehicle, times_s, *, trajectory, slosh_damping: fl
         if t > trajectory.t_s[-1] + 1e-9:
             raise InputError("times_s", f"{t:g} s is beyond the end of the trajectory ({trajectory.t_s[-1]:.1f} s)")
         fc = {k: float(np.interp(t, trajectory.t_s, trajectory.channels[k]))
-              for k in ("altitude_m", "speed_m_s", "mach", "q_pa")}
-        if fc["speed_m_s"] < REST_SPEED_M_S:
-            fc["speed_m_s"] = 0.0
+              for k in ("altitude_m", "airspeed_m_s", "mach", "q_pa")}
+        if fc["airspeed_m_s"] < REST_SPEED_M_S:
+            fc["airspeed_m_s"] = 0.0
         p_amb = us76(fc["altitude_m"])[1]
         thrust = max(_throttle(model, t) * eng.thrust_vac_n - p_amb * eng.nozzle_exit_area_m2, 0.0)
         ca, cna, xcp = aero_coefficients(fc["mach"], tab, tab.shape[0])
@@ -104,7 +111,7 @@ def plant_points_from_vehicle(vehicle, times_s, *, trajectory, slosh_damping: fl
         out.append(PlantPoint(
             t_s=float(t), mass_kg=M, inertia_pitch_kg_m2=iyy, inertia_roll_kg_m2=ixx, cm_x_m=cm,
             thrust_n=thrust, axial_accel_m_s2=ax, gimbal_x_m=eng.gimbal_x_m, q_pa=fc["q_pa"],
-            velocity_m_s=fc["speed_m_s"], mach=fc["mach"],
+            velocity_m_s=fc["airspeed_m_s"], mach=fc["mach"],
             ref_area_m2=model.aero.reference_area_m2, ref_length_m=model.aero.reference_length_m,
             cn_alpha_per_rad=cna, xcp_m=xcp, cmq_per_rad=model.aero.cmq_per_rad,
             actuator_bandwidth_rad_s=eng.actuator_bandwidth_rad_s,
