@@ -236,9 +236,11 @@ class RecordPool:
     buffer holds a reference to it, its ``base``).
 
     ``take(shape)`` returns a NaN-filled float64 array of that shape: a view of the smallest
-    free buffer that holds it, else of a new one; then, while more than ``max_free_bytes``
-    lie idle, it releases the largest idle buffer. (Idle memory can exceed the bound between
-    two takes, when results are dropped; the next take trims it.)
+    free buffer that holds it and is at most twice its size (so that a small batch does not
+    keep a large buffer busy), else of a new one; then, while more than ``max_free_bytes``
+    lie idle, it releases the largest idle buffer. A record larger than ``max_free_bytes`` is
+    not pooled (plain memory, freed with its results). Idle memory can exceed the bound
+    between two takes, when results are dropped; the next take, or :meth:`trim`, releases it.
     """
 
     def __init__(self, max_free_bytes: int = 256 * 2**20):
@@ -258,8 +260,10 @@ class RecordPool:
 
     def take(self, shape: tuple[int, ...]) -> np.ndarray:
         need = math.prod(shape)
+        if 8 * need > self.max_free_bytes:
+            return np.full(shape, np.nan)
         with self._lock:
-            free = [i for i in self._free() if self._buffers[i].size >= need]
+            free = [i for i in self._free() if need <= self._buffers[i].size <= 2 * need]
             if free:
                 buf = self._buffers[min(free, key=lambda i: self._buffers[i].size)]
             else:
@@ -267,17 +271,25 @@ class RecordPool:
                 self._buffers.append(buf)
             rec = buf[:need].reshape(shape)
             del buf
-            idle = sorted(self._free(), key=lambda i: -self._buffers[i].size)
-            spare = sum(self._buffers[i].nbytes for i in idle)
-            drop = set()
-            for i in idle:
-                if spare <= self.max_free_bytes:
-                    break
-                spare -= self._buffers[i].nbytes
-                drop.add(i)
-            self._buffers = [b for i, b in enumerate(self._buffers) if i not in drop]
+            self._trim(self.max_free_bytes)
         rec.fill(np.nan)
         return rec
+
+    def trim(self, max_free_bytes: int = 0) -> None:
+        """Release idle buffers, the largest first, until at most ``max_free_bytes`` lie idle."""
+        with self._lock:
+            self._trim(max_free_bytes)
+
+    def _trim(self, max_free_bytes: int) -> None:
+        idle = sorted(self._free(), key=lambda i: -self._buffers[i].size)
+        spare = sum(self._buffers[i].nbytes for i in idle)
+        drop = set()
+        for i in idle:
+            if spare <= max_free_bytes:
+                break
+            spare -= self._buffers[i].nbytes
+            drop.add(i)
+        self._buffers = [b for i, b in enumerate(self._buffers) if i not in drop]
 
     def held_bytes(self) -> tuple[int, int]:
         """(bytes of all buffers the pool holds, of those free)."""

@@ -142,6 +142,14 @@ def _window_geometry(t: np.ndarray, window_s: float) -> tuple[int, int]:
     return n_w, hop
 
 
+def _readonly(a) -> np.ndarray:
+    """A contiguous float64 read-only view of ``a`` (a flight's channels are read-only views:
+    one compiled specialisation of the window kernels for every caller, not two)."""
+    v = np.ascontiguousarray(a, dtype=float).view()
+    v.flags.writeable = False
+    return v
+
+
 def window_metrics(t, y, z, ydot, zdot, window_s: float) -> WindowMetrics:
     """Swirl, axis ratio, amplitude steadiness and envelope over sliding windows.
 
@@ -152,7 +160,7 @@ def window_metrics(t, y, z, ydot, zdot, window_s: float) -> WindowMetrics:
     if len(t) < n_w:
         e = np.empty(0)
         return WindowMetrics(e, e, e, e, e, e, e)
-    y, z, yd, zd = (np.ascontiguousarray(a, dtype=float) for a in (y, z, ydot, zdot))
+    y, z, yd, zd = (_readonly(a) for a in (y, z, ydot, zdot))
     # Deviations from each window's mean position: a quasi-steady offset of the slosh mass
     # (a steady lateral acceleration) is not slosh motion (compiled: delta_sim.analysis.windows).
     swirl, q, rho, rmean, envelope = window_measures(y, z, yd, zd, n_w, hop)
@@ -200,8 +208,8 @@ def envelope_growth(t_s: np.ndarray, envelope_m: np.ndarray, span_s: float) -> t
     m = max(int(round(span_s / step)) + 1, 3)
     if n < m:
         return e, e, e, e, e.astype(bool)
-    t_s = np.ascontiguousarray(t_s, dtype=float)
-    sigma, r2, env_min, at_end = envelope_fits(t_s, np.ascontiguousarray(envelope_m, dtype=float), m)
+    t_s = _readonly(t_s)
+    sigma, r2, env_min, at_end = envelope_fits(t_s, _readonly(envelope_m), m)
     return t_s[:len(sigma)], sigma, r2, env_min, at_end
 
 

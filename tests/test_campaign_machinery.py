@@ -335,6 +335,15 @@ def test_record_memory_is_reused_only_when_no_result_views_it():
     # the smallest free buffer (8000 B) serves it; idle 8000 + 2 x 12000 > 24000: one 12000 goes
     assert pool.held_bytes() == (28000, 20000)
     del f
+    g = pool.take((1, 10, 10))  # 800 B: no free buffer is at most twice it, so a new one
+    assert g.__array_interface__["data"][0] not in {b.__array_interface__["data"][0] for b in pool._buffers[:-1]}
+    # f's 8000 B came free: idle 2 x 8000 + 12000 > 24000, so the 12000 went
+    assert pool.held_bytes() == (16800, 16000)
+    big = pool.take((4, 10, 100))  # 32000 B > the bound: plain memory, not pooled
+    assert big.base is None and np.isnan(big).all() and pool.held_bytes() == (16800, 16000)
+    pool.trim()  # every idle buffer released; the busy one (g's) kept
+    assert pool.held_bytes() == (800, 0)
+    del g, big
 
     # the propagator's own pool: a result kept across later batches is untouched by them
     vs = [load_vehicle(ROOT / "vehicles" / "representative_booster.yaml")] * 2

@@ -17,7 +17,8 @@ a temporary of windows x samples), the largest part of a campaign chunk outside 
 (issue 15). Here each window is one loop over its samples, ~50x less.
 
 Round-off: the sums run sample by sample in order (numpy's pairwise summation grouped them
-differently); the measures agree with the numpy formulas to ~1e-15 relative
+differently), and the package's kernels fuse multiply-adds (``delta_sim._jit``); the
+measures agree with the numpy formulas to ~1e-15 relative
 (``tests/test_montecarlo_detect.py`` holds them to the numpy forms on recorded histories),
 which moves a flag only for a measure within that of its threshold.
 """
@@ -37,7 +38,7 @@ def window_measures(y, z, ydot, zdot, n_w, hop):
     windows, none when ``len(y) < n_w``): ``(swirl, axis_ratio, rms_radius_m,
     mean_radius_m, envelope_m)``, five arrays of the windows. The radii are about the
     window's mean position ``(mean y, mean z)``; the envelope is ``max hypot(y, z)``.
-    Arrays finite, 1-D, of one length."""
+    Arrays finite (a NaN is not propagated), 1-D, of one length."""
     n = y.shape[0]
     n_win = (n - n_w) // hop + 1 if n >= n_w else 0
     swirl = np.zeros(n_win)

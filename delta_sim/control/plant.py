@@ -202,7 +202,7 @@ def rigid_body_pitch_matrices(pp: PlantPoint) -> tuple[np.ndarray, np.ndarray]:
     zeta = np.array([s.zeta for s in pp.slosh])
     li = np.array([s.x_m for s in pp.slosh]) - pp.cm_x_m
     Na = pp.normal_force_slope_n_per_rad
-    # N s/m; 0 at rest (V = 0: no drift-induced angle of attack; q may be the ground wind's)
+    # N s/m; 0 at rest (V = 0, the air-relative speed: still air, no drift-induced angle of attack)
     NaV = Na / pp.velocity_m_s if pp.velocity_m_s > 0.0 else 0.0
     lcp, lg, Mq = pp.cp_arm_m, pp.gimbal_arm_m, pp.pitch_damping_n_m_s
     D_A = T - M * ax  # axial aerodynamic force
