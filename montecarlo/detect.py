@@ -161,6 +161,9 @@ def window_metrics(t, y, z, ydot, zdot, window_s: float) -> WindowMetrics:
         e = np.empty(0)
         return WindowMetrics(e, e, e, e, e, e, e)
     y, z, yd, zd = (_readonly(a) for a in (y, z, ydot, zdot))
+    if not all(np.isfinite(a).all() for a in (y, z, yd, zd)):
+        # (detect_tank cuts a history at its first non-finite sample before it gets here)
+        raise ValueError("window_metrics: y, z, ydot and zdot must be finite")
     # Deviations from each window's mean position: a quasi-steady offset of the slosh mass
     # (a steady lateral acceleration) is not slosh motion (compiled: delta_sim.analysis.windows).
     swirl, q, rho, rmean, envelope = window_measures(y, z, yd, zd, n_w, hop)

@@ -233,6 +233,10 @@ def test_compiled_window_measures_equal_the_numpy_forms(hutton):
         for g, w, scale in zip(got, want, (1.0, 1.0, A, A, A)):
             np.testing.assert_allclose(g, w, rtol=0, atol=1e-13 * scale)
     assert np.all(window_measures(*[np.ascontiguousarray(planar[:, j]) for j in range(4)], n_w, hop)[1] == 0.0)
+    bad = h["fig4"].copy()
+    bad[500, 1] = np.nan  # the kernels do not propagate a NaN: the public function refuses it
+    with pytest.raises(ValueError, match="finite"):
+        window_metrics(t, *bad.T, TH.window_s)
     # the envelope fits against numpy's least squares on each span (polyfit: another method)
     wm = window_metrics(t, *h["fig6"].T, TH.window_s)
     m = 9
