@@ -153,17 +153,23 @@ def _readonly(a) -> np.ndarray:
 def window_metrics(t, y, z, ydot, zdot, window_s: float) -> WindowMetrics:
     """Swirl, axis ratio, amplitude steadiness and envelope over sliding windows.
 
-    Windows of ``window_s`` advanced by a quarter window; arrays must be finite.
+    Windows of ``window_s`` advanced by a quarter window; arrays must be finite (ValueError
+    otherwise: the compiled sums would not propagate a NaN).
     """
+    if not all(np.isfinite(np.asarray(a, dtype=float)).all() for a in (y, z, ydot, zdot)):
+        raise ValueError("window_metrics: y, z, ydot and zdot must be finite")
+    return _window_metrics(t, y, z, ydot, zdot, window_s)
+
+
+def _window_metrics(t, y, z, ydot, zdot, window_s: float) -> WindowMetrics:
+    """:func:`window_metrics` of finite arrays (detect_tank's history, cut at its first
+    non-finite sample), unchecked."""
     t = np.asarray(t, dtype=float)
     n_w, hop = _window_geometry(t, window_s)
     if len(t) < n_w:
         e = np.empty(0)
         return WindowMetrics(e, e, e, e, e, e, e)
     y, z, yd, zd = (_readonly(a) for a in (y, z, ydot, zdot))
-    if not all(np.isfinite(a).all() for a in (y, z, yd, zd)):
-        # (detect_tank cuts a history at its first non-finite sample before it gets here)
-        raise ValueError("window_metrics: y, z, ydot and zdot must be finite")
     # Deviations from each window's mean position: a quasi-steady offset of the slosh mass
     # (a steady lateral acceleration) is not slosh motion (compiled: delta_sim.analysis.windows).
     swirl, q, rho, rmean, envelope = window_measures(y, z, yd, zd, n_w, hop)
@@ -230,7 +236,7 @@ def detect_tank(t, y, z, ydot, zdot, radius_m: float, th: Thresholds = Threshold
     k = int(np.argmax(bad)) if diverged else len(t)
     t, y, z, yd, zd, r = t[:k], y[:k], z[:k], yd[:k], zd[:k], r[:k]
 
-    wm = window_metrics(t, y, z, yd, zd, th.window_s)
+    wm = _window_metrics(t, y, z, yd, zd, th.window_s)  # finite: cut at the first bad sample above
     floor = th.min_amplitude_rel * radius_m
     big = wm.mean_amplitude_m >= floor
     max_swirl = float(np.abs(wm.swirl[big]).max()) if big.any() else 0.0
