@@ -11,7 +11,7 @@
 #   delta-sim campaign configs/rotary_ascent.yaml --out results/rotary_ascent --resume
 #   delta-sim replay results/rotary_ascent --run ID --plot runID.png
 #
-# About 0.05 s of CPU per flight on one core: 2000 flights, ~2 CPU-minutes (about 60 s wall
+# About 0.04 s of CPU per flight on one core: 2000 flights, ~1.5 CPU-minutes (about 50 s wall
 # with --workers 2 on the 2-core box: docs/vehicle.md section 8).
 # Format and every option: docs/campaigns.md. Units are in the key names (SI).
 #
