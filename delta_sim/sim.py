@@ -229,8 +229,9 @@ class RecordPool:
 
     A campaign chunk's record is ~19 MB (8 flights x 92 channels x 3,200 samples), and a
     fresh allocation of it is new pages for the kernel to fault in: on the 2-core box (a
-    virtual machine) that cost 20-350 ms per chunk in a campaign's loop against 2-3 ms for
-    pages already touched (issue 15; docs/vehicle.md section 8). The results of a flight are
+    virtual machine) that cost 0.02-0.35 s per 24-draw campaign (six records), up to ~200 ms
+    for one record, against 2-3 ms for pages already touched (issue 15; docs/vehicle.md
+    section 8). The results of a flight are
     views of its record (:func:`results_from`), so a buffer is free exactly when nothing but
     this pool refers to it: CPython's reference count says so (every numpy view of a
     buffer holds a reference to it, its ``base``).

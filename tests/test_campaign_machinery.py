@@ -303,8 +303,8 @@ def test_results_are_read_only_views_of_the_record():
 
 
 def test_record_memory_is_reused_only_when_no_result_views_it():
-    """The records come from a pool (``delta_sim.sim.RecordPool``: fresh pages cost 20-350 ms
-    per campaign chunk on the 2-core box): a record some result still views is never handed
+    """The records come from a pool (``delta_sim.sim.RecordPool``: fresh pages cost up to
+    ~200 ms per campaign chunk's record on the 2-core box): a record some result still views is never handed
     out again, so earlier results keep their values; once the results are gone, the next
     batch reuses the memory; and idle memory stays within the pool's bound."""
     import gc
