@@ -15,11 +15,16 @@ In one invocation, after a warm-up (numba compilation / cache load excluded):
 3. **campaign**: the whole campaign in this process (``workers=1``: sampling, vehicle
    building, flights, detection, tables, parquet parts, manifest, consolidation) ->
    flights per second, and the machinery's cost ``(campaign - flights only) / flights only``
-   (the target is < 10 %), with the per-stage wall times the chunks record; and that cost
-   split into its once-per-campaign part (``ResultStore.open`` and ``consolidate``, timed by
-   wrappers this benchmark installs) and the rest per draw, projected to the target's 1000
-   draws (``(1000 x per draw + once) / (1000 x flights per draw)``): at 24 draws the
-   once-per-campaign part weighs ~40 times what it does at 1000.
+   (the target is < 10 %), with the per-stage wall times the chunks record; the same cost
+   measured within each campaign run, its CPU time outside ``RealBackend.simulate`` over its
+   CPU time inside (timed by a wrapper: on a shared box whose speed drifts between runs, a
+   ratio of one run's own parts is steadier than a difference of two runs); and that cost
+   split into its once-per-campaign part (``ResultStore.open``, timed by a wrapper this
+   benchmark installs) and the rest per draw (the consolidation too: it reads every part),
+   projected to the target's 1000 draws (``(1000 x per draw + once) / (1000 x flights per
+   draw)``): at 24 draws the once-per-campaign part weighs ~40 times what it does at 1000;
+   and the machinery alone: whole campaigns whose flights are replayed from memory
+   (:func:`machinery_alone`), per draw and against the flights-only cost per draw.
 
 4. **wall time**: the campaign file's first ``--wall-draws`` draws (default 1000: the
    target "1000 paired draws in under 60 s on the 2-core machine", issue 15) through
@@ -73,28 +78,60 @@ from montecarlo.sampling import dispersed_mapping  # noqa: E402
 from montecarlo.schema import load_campaign  # noqa: E402
 
 
-#: CPU seconds of the campaign's once-per-campaign work (opening its directory and consolidating
-#: runs.parquet at the end), summed by the wrappers :func:`time_fixed_costs` installs
+#: CPU seconds of the campaign's once-per-campaign work (opening its directory: the lock, the
+#: manifest, the campaign files, the provenance), summed by the wrapper :func:`time_fixed_costs`
+#: installs. (The consolidation of runs.parquet at the end reads every part, ~1 ms per draw
+#: measured at 24 and 96 draws: it is counted with the per-draw part.)
 FIXED_S = [0.0]
+#: CPU seconds inside ``RealBackend.simulate`` (the flights: preparation, propagation, results),
+#: summed by the wrapper :func:`time_fixed_costs` installs: the campaign's CPU time less this
+#: is its machinery measured in the same run, not as a difference of two runs on a shared box
+SIM_S = [0.0]
 
 
 def time_fixed_costs() -> None:
-    """Time ``ResultStore.open`` and ``ResultStore.consolidate`` (this process only): the part
-    of the machinery that does not grow with the draws, so that the per-draw part can be
-    projected to the target's 1000 draws."""
+    """Time ``ResultStore.open`` (this process only): the part of the machinery that does not
+    grow with the draws, so that the rest, per draw, can be projected to the target's 1000."""
     from montecarlo.store import ResultStore
 
-    def timed(f):
+    def timed(f, acc):
         def g(*a, **k):
             t0 = time.process_time()
             try:
                 return f(*a, **k)
             finally:
-                FIXED_S[0] += time.process_time() - t0
+                acc[0] += time.process_time() - t0
         return g
 
-    ResultStore.open = classmethod(timed(ResultStore.open.__func__))
-    ResultStore.consolidate = timed(ResultStore.consolidate)
+    ResultStore.open = classmethod(timed(ResultStore.open.__func__, FIXED_S))
+    RealBackend.simulate = timed(RealBackend.simulate, SIM_S)
+
+
+def machinery_alone(campaign, repeats: int) -> list[float]:
+    """CPU seconds of whole campaigns (``workers=1``) whose flights are replayed from memory:
+    each batch is flown once, then its results are handed back again. What is left is the
+    machinery alone, free of the flights' run-to-run noise on a shared box."""
+    cache: dict = {}
+    fly = RealBackend.simulate
+
+    def replay(self, vehicles, **kw):
+        key = (tuple(v.name for v in vehicles), kw["slosh_model"])
+        if key not in cache:
+            cache[key] = fly(self, vehicles, **kw)
+        return cache[key]
+
+    RealBackend.simulate = replay
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            run_campaign(campaign, Path(tmp) / "fill", workers=1, progress=False)
+            out = []
+            for k in range(repeats):
+                t0 = time.process_time()
+                run_campaign(campaign, Path(tmp) / f"m{k}", workers=1, progress=False)
+                out.append(time.process_time() - t0)
+    finally:
+        RealBackend.simulate = fly
+    return out
 
 
 def flights_only(campaign, chunks, backend, vehicles) -> float:
@@ -322,17 +359,18 @@ def main() -> None:
         run_campaign(warm, Path(tmp) / "w", workers=1, progress=False)
 
     time_fixed_costs()
-    single, only, camp, fixed, stages, c_ref = [], [], [], [], [], []
+    single, only, camp, fixed, inside, stages, c_ref = [], [], [], [], [], [], []
     for _ in range(args.repeats):
         c_ref.append(c_flight_s(c_exe))
         single.append(single_flights(c, backend, 2))
         only.append(flights_only(c, chunks, backend, vehicles))
         with tempfile.TemporaryDirectory() as tmp:
-            FIXED_S[0] = 0.0
+            FIXED_S[0] = SIM_S[0] = 0.0
             t0 = time.process_time()
             s = run_campaign(c, Path(tmp) / "o", workers=1, progress=False)
             camp.append(time.process_time() - t0)
             fixed.append(FIXED_S[0])
+            inside.append(SIM_S[0])
 
             m = json.loads((Path(tmp) / "o" / "manifest.json").read_text())
             st: dict = {}
@@ -353,12 +391,22 @@ def main() -> None:
     print(f"flights only (the batches) : {n_flights / t_only:8.2f} flights / CPU-s  ({t_only:.2f} s)")
     print(f"campaign (all machinery)   : {n_flights / t_camp:8.2f} flights / CPU-s  ({t_camp:.2f} s)")
     print(f"machinery cost over the flights: {100.0 * (t_camp - t_only) / t_only:+.1f} %  (target < 10 %)")
-    # per repetition: the machinery less its once-per-campaign part, per draw; projected to 1000
-    per_draw = statistics.median((cp - on - fx) / args.draws for cp, on, fx in zip(camp, only, fixed))
+    # measured inside each campaign run: its CPU outside simulate over its CPU inside simulate
+    # (a ratio of one run's own parts: the box's load drift between runs cancels)
+    share = statistics.median((cp - si) / si for cp, si in zip(camp, inside))
+    print(f"  measured within each campaign (CPU outside / inside simulate): {100.0 * share:+.1f} %")
+    # per repetition: that machinery less its once-per-campaign part, per draw; projected to 1000
+    per_draw = statistics.median((cp - si - fx) / args.draws for cp, si, fx in zip(camp, inside, fixed))
     t_fixed = statistics.median(fixed)
-    share_1000 = 100.0 * (1000 * per_draw + t_fixed) / (1000 * t_only / args.draws)
-    print(f"  of which once per campaign (open + consolidate): {t_fixed:.3f} s; the rest "
+    t_inside = statistics.median(inside)
+    share_1000 = 100.0 * (1000 * per_draw + t_fixed) / (1000 * t_inside / args.draws)
+    print(f"  of which once per campaign (opening the directory): {t_fixed:.3f} s; the rest "
           f"{per_draw * 1e3:.2f} ms per draw; at 1000 draws: {share_1000:+.1f} %")
+    alone = machinery_alone(c, args.repeats)
+    m_draw = statistics.median(alone) / args.draws
+    print(f"  the machinery alone (the flights replayed from memory): {m_draw * 1e3:.2f} ms per draw "
+          f"(min {min(alone) / args.draws * 1e3:.2f}), {100.0 * m_draw / (t_only / args.draws):+.1f} % of "
+          "the flights' cost per draw")
     st = {k: statistics.median(d[k] for d in stages) for k in stages[0]}
     print("chunk stages (wall s, median): " + ", ".join(f"{k} {v:.3f}" for k, v in st.items()))
     print(f"  of which outside simulate: {100.0 * (st['chunks_s'] - st['flight_s']) / st['flight_s']:.1f} % "

@@ -56,7 +56,7 @@ the tank, where no mechanical analog is valid).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -102,7 +102,9 @@ class TankFlags:
     diverged_s: float  #: first sample non-finite or beyond the divergence radius, s
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        # the fields are plain numbers: a shallow dict (dataclasses.asdict copies recursively,
+        # 15 us a call against 2.6, four calls a draw)
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 #: Column names and dtypes of :class:`TankFlags`, as stored per tank ("<tank>.<name>").

@@ -93,13 +93,16 @@ def tabulate(campaign, rows: list[dict]) -> pd.DataFrame:
     '0.0' in a chunk with floats and no word, so a row depended on its chunk)."""
     fixed = row_columns(campaign)
     extra = sorted({k for r in rows for k in r} - set(fixed))
+    # one index object for every column: the frame need not align the columns' own indexes
+    # (that alignment was half of the frame's ~4 ms a chunk)
+    index = pd.RangeIndex(len(rows))
     cols = {}
     for c, dt in [*fixed.items(), *((c, "float64") for c in extra)]:
         vals = [r.get(c, math.nan) for r in rows]
         # a Series with an explicit dtype: pandas would infer its own string dtype from the array
         arr = np.array([_text(v) for v in vals], dtype=object) if dt == "string" else np.array(vals, dtype=dt)
-        cols[c] = pd.Series(arr, dtype=arr.dtype, copy=False)
-    return pd.DataFrame(cols, columns=list(cols))
+        cols[c] = pd.Series(arr, dtype=arr.dtype, index=index, copy=False)
+    return pd.DataFrame(cols, columns=list(cols), index=index)
 
 
 def _tank_radius(result, tank: str) -> float:
