@@ -65,15 +65,15 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
 
 def atomic_write_table(path: Path, table: pa.Table) -> tuple[int, str]:
-    """Write ``table`` to ``path`` (temporary file, fsync, rename); return its size and SHA-256."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as f:
-        pq.write_table(table, f, use_dictionary=dictionary_columns(table.schema))
-        f.flush()
-        os.fsync(f.fileno())
-    size, digest = file_digest(tmp)
-    os.replace(tmp, path)
-    return size, digest
+    """Write ``table`` to ``path`` (temporary file, fsync, rename); return its size and SHA-256.
+
+    The file is encoded in memory first and the digest taken of those bytes, the ones written
+    (reading the file back for it cost ~0.5 ms a part; a campaign chunk writes three)."""
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, use_dictionary=dictionary_columns(table.schema))
+    data = sink.getvalue()
+    atomic_write_bytes(path, data)
+    return data.size, hashlib.sha256(data).hexdigest()
 
 
 def file_digest(path: Path) -> tuple[int, str]:

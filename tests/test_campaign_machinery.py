@@ -259,7 +259,11 @@ def test_stored_tables_encode_only_non_float_columns_as_dictionaries(tmp_path):
                       "model": pa.array(["bauer_split"] * n),
                       "t_s": pa.array(np.arange(n) * 0.1), "y_m": pa.array(np.sin(np.arange(n)))})
     path = tmp_path / "part.parquet"
-    atomic_write_table(path, table)
+    size, digest = atomic_write_table(path, table)
+    from montecarlo.store import file_digest
+
+    assert (size, digest) == file_digest(path)  # taken of the bytes written: those on disk
+    assert not list(tmp_path.glob(".*.tmp"))
     meta = pq.ParquetFile(path).metadata.row_group(0)
     enc = {meta.column(i).path_in_schema: meta.column(i).encodings for i in range(meta.num_columns)}
     assert not any("DICTIONARY" in e for e in enc["t_s"] + enc["y_m"]), enc
