@@ -11,10 +11,11 @@ Two kernels, one pass each over the samples of every window:
   ``R^2`` of ``ln(envelope)`` against time, the span's smallest envelope and whether its
   last envelope is its largest.
 
-Why compiled: written with numpy on sliding-window views the same measures cost 0.55-1 ms
-per tank and flight (the windows overlap four-fold, and each of ~20 array operations makes
-a temporary of windows x samples), the largest part of a campaign chunk outside the flights
-(issue 15). Here each window is one loop over its samples, ~50x less.
+Why compiled: written with numpy on sliding-window views the same measures cost ~0.5 ms per
+tank and flight (the windows overlap four-fold, and each of ~20 array operations makes a
+temporary of windows x samples), the largest part of a campaign chunk outside the flights
+(issue 15). Here each window is one loop over its samples: ~0.1 ms, and the whole
+``detect_tank`` 0.70 -> 0.21 ms (docs/vehicle.md section 8).
 
 Round-off: the sums run sample by sample in order (numpy's pairwise summation grouped them
 differently), and the package's kernels fuse multiply-adds (``delta_sim._jit``); the
