@@ -160,21 +160,21 @@ def window_metrics(t, y, z, ydot, zdot, window_s: float) -> WindowMetrics:
     """
     if not all(np.isfinite(np.asarray(a, dtype=float)).all() for a in (y, z, ydot, zdot)):
         raise ValueError("window_metrics: y, z, ydot and zdot must be finite")
-    return _window_metrics(t, y, z, ydot, zdot, window_s)
+    return _window_metrics(t, y, z, ydot, zdot, np.hypot(y, z), window_s)
 
 
-def _window_metrics(t, y, z, ydot, zdot, window_s: float) -> WindowMetrics:
+def _window_metrics(t, y, z, ydot, zdot, r, window_s: float) -> WindowMetrics:
     """:func:`window_metrics` of finite arrays (detect_tank's history, cut at its first
-    non-finite sample), unchecked."""
+    non-finite sample), unchecked; ``r = hypot(y, z)``, which detect_tank has already."""
     t = np.asarray(t, dtype=float)
     n_w, hop = _window_geometry(t, window_s)
     if len(t) < n_w:
         e = np.empty(0)
         return WindowMetrics(e, e, e, e, e, e, e)
-    y, z, yd, zd = (_readonly(a) for a in (y, z, ydot, zdot))
+    y, z, yd, zd, r = (_readonly(a) for a in (y, z, ydot, zdot, r))
     # Deviations from each window's mean position: a quasi-steady offset of the slosh mass
     # (a steady lateral acceleration) is not slosh motion (compiled: delta_sim.analysis.windows).
-    swirl, q, rho, rmean, envelope = window_measures(y, z, yd, zd, n_w, hop)
+    swirl, q, rho, rmean, envelope = window_measures(y, z, yd, zd, r, n_w, hop)
     lag = max(n_w // hop, 1)  # windows per window length: compare with the previous one
     change = np.full_like(rho, np.inf)
     prev, cur = rho[:-lag], rho[lag:]
@@ -238,7 +238,7 @@ def detect_tank(t, y, z, ydot, zdot, radius_m: float, th: Thresholds = Threshold
     k = int(np.argmax(bad)) if diverged else len(t)
     t, y, z, yd, zd, r = t[:k], y[:k], z[:k], yd[:k], zd[:k], r[:k]
 
-    wm = _window_metrics(t, y, z, yd, zd, th.window_s)  # finite: cut at the first bad sample above
+    wm = _window_metrics(t, y, z, yd, zd, r, th.window_s)  # finite: cut at the first bad sample above
     floor = th.min_amplitude_rel * radius_m
     big = wm.mean_amplitude_m >= floor
     max_swirl = float(np.abs(wm.swirl[big]).max()) if big.any() else 0.0

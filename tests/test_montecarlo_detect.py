@@ -227,12 +227,13 @@ def test_compiled_window_measures_equal_the_numpy_forms(hutton):
     hop = n_w // 4
     for s in (*h.values(), planar):
         cols = [np.ascontiguousarray(s[:, j]) for j in range(4)]
-        got = window_measures(*cols, n_w, hop)
+        got = window_measures(*cols, np.hypot(cols[0], cols[1]), n_w, hop)
         want = _numpy_window_measures(*cols, n_w, hop)
         assert len(got[0]) == (len(t) - n_w) // hop + 1
         for g, w, scale in zip(got, want, (1.0, 1.0, A, A, A)):
             np.testing.assert_allclose(g, w, rtol=0, atol=1e-13 * scale)
-    assert np.all(window_measures(*[np.ascontiguousarray(planar[:, j]) for j in range(4)], n_w, hop)[1] == 0.0)
+    pcols = [np.ascontiguousarray(planar[:, j]) for j in range(4)]
+    assert np.all(window_measures(*pcols, np.hypot(pcols[0], pcols[1]), n_w, hop)[1] == 0.0)
     bad = h["fig4"].copy()
     bad[500, 1] = np.nan  # the kernels do not propagate a NaN: the public function refuses it
     with pytest.raises(ValueError, match="finite"):

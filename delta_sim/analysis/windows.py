@@ -34,12 +34,13 @@ from delta_sim._jit import kernel
 
 
 @kernel
-def window_measures(y, z, ydot, zdot, n_w, hop):
+def window_measures(y, z, ydot, zdot, r_axis, n_w, hop):
     """Per window ``k`` (samples ``k hop .. k hop + n_w - 1``; ``(len(y) - n_w) // hop + 1``
     windows, none when ``len(y) < n_w``): ``(swirl, axis_ratio, rms_radius_m,
     mean_radius_m, envelope_m)``, five arrays of the windows. The radii are about the
-    window's mean position ``(mean y, mean z)``; the envelope is ``max hypot(y, z)``.
-    Arrays finite (a NaN is not propagated), 1-D, of one length."""
+    window's mean position ``(mean y, mean z)``; the envelope is the largest ``r_axis``,
+    the caller's ``hypot(y, z)`` (the detector has it already). Arrays finite (a NaN is not
+    propagated), 1-D, of one length."""
     n = y.shape[0]
     n_win = (n - n_w) // hop + 1 if n >= n_w else 0
     swirl = np.zeros(n_win)
@@ -47,12 +48,10 @@ def window_measures(y, z, ydot, zdot, n_w, hop):
     rms = np.empty(n_win)
     rmean = np.empty(n_win)
     env = np.empty(n_win)
-    # per sample once (the windows overlap four-fold): the speed and the distance from the axis
+    # per sample once (the windows overlap four-fold): the speed
     speed = np.empty(n)
-    r_axis = np.empty(n)
     for i in range(n):
         speed[i] = math.hypot(ydot[i], zdot[i])
-        r_axis[i] = math.hypot(y[i], z[i])
     for k in range(n_win):
         i0 = k * hop
         my = 0.0
