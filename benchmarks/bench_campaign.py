@@ -79,19 +79,20 @@ from montecarlo.schema import load_campaign  # noqa: E402
 
 
 #: CPU seconds of the campaign's once-per-campaign work (opening its directory: the lock, the
-#: manifest, the campaign files, the provenance), summed by the wrapper :func:`time_fixed_costs`
+#: manifest, the campaign files, the provenance), summed by a wrapper :func:`install_timers`
 #: installs. (The consolidation of runs.parquet at the end reads every part, ~1 ms per draw
 #: measured at 24 and 96 draws: it is counted with the per-draw part.)
 FIXED_S = [0.0]
 #: CPU seconds inside ``RealBackend.simulate`` (the flights: preparation, propagation, results),
-#: summed by the wrapper :func:`time_fixed_costs` installs: the campaign's CPU time less this
+#: summed by a wrapper :func:`install_timers` installs: the campaign's CPU time less this
 #: is its machinery measured in the same run, not as a difference of two runs on a shared box
 SIM_S = [0.0]
 
 
-def time_fixed_costs() -> None:
-    """Time ``ResultStore.open`` (this process only): the part of the machinery that does not
-    grow with the draws, so that the rest, per draw, can be projected to the target's 1000."""
+def install_timers() -> None:
+    """Wrap ``ResultStore.open`` (this process only: the part of the machinery that does not
+    grow with the draws, so that the rest, per draw, can be projected to the target's 1000)
+    and ``RealBackend.simulate`` with CPU timers summing into :data:`FIXED_S` and :data:`SIM_S`."""
     from montecarlo.store import ResultStore
 
     def timed(f, acc):
@@ -358,7 +359,7 @@ def main() -> None:
         warm = dataclasses.replace(c, spec=c.spec.model_copy(update={"draws": 1}))
         run_campaign(warm, Path(tmp) / "w", workers=1, progress=False)
 
-    time_fixed_costs()
+    install_timers()
     single, only, camp, fixed, inside, stages, c_ref = [], [], [], [], [], [], []
     for _ in range(args.repeats):
         c_ref.append(c_flight_s(c_exe))
