@@ -32,16 +32,19 @@ from delta_sim._jit import kernel
 
 
 @kernel(inline=True)
-def rk4_step(f, t, x, h, args, k1, k2, k3, k4, xt):
+def rk4_step(f, t, x, h, args, k1, k2, k3, k4, xt, k1_given=False):
     """Advance ``x`` (float array, in place) from ``t`` by one RK4 step of length ``h``.
 
     ``f(t, x, args, out)``: the compiled right-hand side (module docstring). ``k1..k4``:
     the stage derivatives (left holding them: ``k1`` is dx/dt at the start of the step);
-    ``xt``: scratch for the stage states; all of ``x``'s length. Returns nothing.
+    ``xt``: scratch for the stage states; all of ``x``'s length. ``k1_given``: ``k1``
+    already holds ``f(t, x)`` (the caller evaluated it, e.g. to record the state), so the
+    first evaluation is skipped; the step is then the same bit for bit. Returns nothing.
     """
     n = x.shape[0]
     h2 = 0.5 * h
-    f(t, x, args, k1)
+    if not k1_given:
+        f(t, x, args, k1)
     for j in range(n):
         xt[j] = x[j] + h2 * k1[j]
     f(t + h2, xt, args, k2)

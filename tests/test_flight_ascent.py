@@ -120,6 +120,29 @@ def test_batch_results_are_bit_identical_to_single_runs(booster):
     assert not np.array_equal(single.channels["tank.lox.y_m"], batch[0].channels["tank.lox.y_m"])
 
 
+def test_the_record_rate_does_not_change_the_flight(booster):
+    # a record evaluates the RHS at the next step's start, and the propagator reuses that
+    # evaluation as the step's first RK4 stage: at 50 Hz every record is followed by a
+    # flight-computer sample (which changes the commands the stage was evaluated with), at
+    # 20 Hz every other one, at 0.5 Hz the records are 100 steps apart; the flight through
+    # the throttle ramp (125-130 s, where t + h and the next step's t differ in the last bit
+    # at some steps) must be the same bit for bit
+    runs = {hz: prepare([booster], "bauer_split", 140.0, output_rate_hz=hz) for hz in (50.0, 20.0, 0.5)}
+    for p in runs.values():
+        run_prepared(p)
+    res = {hz: results_from(p)[0] for hz, p in runs.items()}
+    ref = runs[0.5]
+    for hz, p in runs.items():
+        assert np.array_equal(p.X, ref.X), hz  # the state at the end
+        assert np.array_equal(p.DISC, ref.DISC), hz
+    t50, t20 = res[50.0].t_s, res[20.0].t_s
+    common, i50, i20 = np.intersect1d(t50, t20, return_indices=True)
+    assert len(common) > 1000 and common[-1] > 130.0
+    assert set(res[50.0].channels) == set(res[20.0].channels)
+    for name, a in res[50.0].channels.items():
+        assert np.array_equal(a[i50], res[20.0].channels[name][i20], equal_nan=True), name
+
+
 def test_failures_are_data(booster):
     # (1) a destabilising autopilot (the PD gains with the wrong sign): loss of control
     raw = booster.to_mapping()

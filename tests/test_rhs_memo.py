@@ -86,3 +86,33 @@ def test_stage_mode_with_memo_hits_and_misses_equals_full(model, t0):
     # the stage mode writes no per-tank diagnostic
     assert np.array_equal(dg[DG_TANK0:], before)
 
+
+
+@pytest.mark.parametrize("model", ["bauer", "pendulum"])
+def test_the_commands_enter_the_rhs_only_through_the_actuator_rates(model):
+    # the propagator reuses a record's RHS evaluation as the next step's first stage and,
+    # when the flight computer has changed the commands in between, recomputes only these
+    # three rates (delta_sim.dynamics.propagate)
+    from delta_sim.dynamics.vehicle_rhs import actuator_rates
+    from delta_sim.kernel_interface import GIMBAL_PITCH, GIMBAL_YAW, ROLL_TORQUE
+
+    mid, b, lay = _setup(model)
+    nt = len(b.tanks)
+    rng = np.random.default_rng(5)
+    x = b.x0[0].copy()
+    x[lay.rate] = rng.normal(0, 0.05, 3)
+    x[GIMBAL_PITCH], x[GIMBAL_YAW], x[ROLL_TORQUE] = 0.004, -0.003, 20.0
+    for t in lay.tanks:
+        x[lay.slosh(t)] = rng.normal(0, [0.05, 0.05, 0.1, 0.1])
+    acts = [GIMBAL_PITCH, GIMBAL_YAW, ROLL_TORQUE]
+    out = []
+    for cmd in ((0.01, -0.02, 5.0), (-0.3, 0.2, -4e4), (0.0, 0.0, 0.0)):  # within and beyond the limits
+        ds = np.zeros_like(x)
+        vehicle_rhs(mid, 40.0, x, b.P[0], b.TP[0], b.TT[0], b.aero[0], b.thr[0], b.wind[0],
+                    *cmd, ds, np.zeros(diag_size(nt)), np.zeros(ws_size(nt)), RHS_FULL)
+        assert tuple(ds[acts]) == actuator_rates(b.P[0], *cmd, x[GIMBAL_PITCH], x[GIMBAL_YAW], x[ROLL_TORQUE])
+        out.append(ds)
+    rest = np.setdiff1d(np.arange(len(x)), acts)
+    for ds in out[1:]:
+        assert np.array_equal(ds[rest], out[0][rest])
+        assert np.all(ds[acts] != out[0][acts])

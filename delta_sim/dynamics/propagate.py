@@ -10,6 +10,11 @@ guidance -> commanded attitude; attitude error from the error quaternion; the di
 law x[k+1] = A x[k] + B e[k], u[k] = C x[k] + D e[k]; u held (zero-order hold) until the
 next sample. The actuators (continuous, in the RHS) follow the held command.
 
+A record evaluates the RHS (RHS_FULL) at the state it records, the start of the next step;
+that step's first RK4 stage takes it instead of evaluating the RHS again (with the three
+actuator rates recomputed when the flight computer has changed the commands in between:
+the only place the commands enter the RHS), which is the same bit for bit.
+
 A flight ends at its last step (``n_total``, the last one ``h_last`` long) or, when the
 flight computer's cut-off time ``DISC[D_T_CUT]`` (closed-loop guidance) falls inside a step,
 at the cut-off, with that step shortened to end there (DONE).
@@ -27,10 +32,10 @@ import numpy as np
 from delta_sim._jit import kernel
 from delta_sim.dynamics.kinematics import quat_multiply
 from delta_sim.environment.frames import quat_from_dcm
-from delta_sim.dynamics.vehicle_rhs import RHS_FULL, RHS_STAGE, vehicle_rhs
+from delta_sim.dynamics.vehicle_rhs import RHS_FULL, RHS_STAGE, actuator_rates, vehicle_rhs
 from delta_sim.integrate import rk4_step
 from delta_sim.kernel_interface import (
-    D_CMD_PITCH, D_CMD_ROLL, D_CMD_YAW, DISC_RECORDED, D_ERR_PITCH, D_ERR_ROLL, D_ERR_YAW, D_STEER_DIR, D_STEER_T, D_T_CUT, D_UPFG_GUID, D_X0, DG_ALT,
+    D_CMD_PITCH, D_CMD_ROLL, D_CMD_YAW, DISC_RECORDED, GIMBAL_PITCH, GIMBAL_YAW, ROLL_TORQUE, D_ERR_PITCH, D_ERR_ROLL, D_ERR_YAW, D_STEER_DIR, D_STEER_T, D_T_CUT, D_UPFG_GUID, D_X0, DG_ALT,
     DG_BAD_TANK, GUID_NONE, GUID_TABLE, GUID_UPFG, P_ROLL_REF, P_STEER_RATE, N_AP_IN, N_AP_OUT, P_ALT_FLOOR, P_AP_NSCHED, P_AP_NX, P_ATT_ERR_MAX, P_DR_X,
     P_DR_Y, P_DR_Z, P_EARTH_RATE, P_GUID_MODE, P_KICK, P_N_MAN, P_N_PITCH, P_QL0, P_QL1, P_QL2,
     P_QL3, P_T_KICK, P_T_RISE, P_UP_X, P_UP_Y, P_UP_Z, POS, QUAT, RATE, VEL,
@@ -276,6 +281,12 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
         mi = man[i]
         ati = ap_t[i]
         ami = ap_m[i]
+        # the step whose first RK4 stage k1 already holds: a record evaluates the RHS at the
+        # state it records, which is the next step's start (RHS_FULL computes the ds of
+        # RHS_STAGE, and the memo it leaves in ws is a function of its keys), at the same t
+        # when ``t + h`` is bitwise the next step's ``step * dt``: -1 when k1 holds nothing of
+        # this vehicle's (rk is shared by the batch)
+        k1_at = -1
         if n_done[i] == 0 and n_rec[i] == 0:
             flight_computer(0.0, x, p, pi, mi, ati, ami, disc)
             vehicle_rhs(model, 0.0, x, p, tp, tt, ae, th, wi, disc[D_CMD_PITCH], disc[D_CMD_YAW],
@@ -283,6 +294,7 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
             # n_rec[i] is 0 here; an int64, where a literal 0 would compile a second _record
             _record(0.0, x, disc, dg, rec[i], n_rec[i])
             n_rec[i] = 1
+            k1_at = 0
         stop = min(n_done[i] + n_chunk, n_total[i])
         step = n_done[i]
         while step < stop:
@@ -305,10 +317,14 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
             cp = disc[D_CMD_PITCH]
             cy = disc[D_CMD_YAW]
             cr = disc[D_CMD_ROLL]
+            given = k1_at == step
+            if given:  # the commands enter the RHS only here: the flight computer may have changed them
+                k1[GIMBAL_PITCH], k1[GIMBAL_YAW], k1[ROLL_TORQUE] = actuator_rates(
+                    p, cp, cy, cr, x[GIMBAL_PITCH], x[GIMBAL_YAW], x[ROLL_TORQUE])
             for j in range(ns):
                 x_prev[j] = x[j]
             rk4_step(_stage_rhs, t, x, h, (model, p, tp, tt, ae, th, wi, cp, cy, cr, dg, w, stage),
-                     k1, k2, k3, k4, xt)
+                     k1, k2, k3, k4, xt, given)
             # x - x is 0 for a finite x and NaN otherwise: one branch-free pass, and the search
             # for the first non-finite element only when there is one
             chk = 0.0
@@ -347,6 +363,8 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
                                 disc[D_CMD_ROLL], k1, dg, w, full)
                     _record(t_new, x, disc, dg, rec[i], r)
                     n_rec[i] = r + 1
+                    if t_new == step * dt:  # t + h, and the next step's t = step dt, can differ in the last bit
+                        k1_at = step
                 if dg[DG_ALT] < p[P_ALT_FLOOR] and t_new > 1.0:
                     status[i] = LIMITS
                     fail_code[i] = LIM_GROUND

@@ -359,6 +359,25 @@ def solve6_coupled(A, b):
     return x0, x1, x2, x3, x4, x5
 
 
+@kernel(inline=True)
+def actuator_rates(P, cmd_p, cmd_y, cmd_r, dlp, dly, trl):
+    """Rates of the gimbal angles (rad/s) and of the roll torque (N m/s): first-order lags
+    toward the held commands ``cmd_p``, ``cmd_y`` (clamped at the gimbal limit; the rate
+    clamped at the gimbal rate limit) and ``cmd_r`` (clamped at the roll limit); ``dlp``,
+    ``dly``, ``trl`` the present gimbal angles and roll torque.
+
+    The only place where the commands enter :func:`vehicle_rhs`: the propagator relies on
+    it when it reuses a recorded evaluation as the next step's first stage after the flight
+    computer has changed the commands (:func:`delta_sim.dynamics.propagate.propagate`)."""
+    lim = P[P_GIMBAL_LIM]
+    rl = P[P_GIMBAL_RATE]
+    bw = P[P_ACT_BW]
+    tl = P[P_ROLL_LIM]
+    return (min(max(bw * (min(max(cmd_p, -lim), lim) - dlp), -rl), rl),
+            min(max(bw * (min(max(cmd_y, -lim), lim) - dly), -rl), rl),
+            P[P_ROLL_BW] * (min(max(cmd_r, -tl), tl) - trl))
+
+
 @kernel(refcount=False)
 def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds, diag, ws, mode=RHS_FULL):
     """ds = f(t, s) for one vehicle; fills ``diag`` (DG_*, DT_*) as a by-product.
@@ -945,13 +964,7 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     ds[RATE] = wdx
     ds[RATE + 1] = wdy
     ds[RATE + 2] = wdz
-    lim = P[P_GIMBAL_LIM]
-    rl = P[P_GIMBAL_RATE]
-    bw = P[P_ACT_BW]
-    ds[GIMBAL_PITCH] = min(max(bw * (min(max(cmd_p, -lim), lim) - dlp), -rl), rl)
-    ds[GIMBAL_YAW] = min(max(bw * (min(max(cmd_y, -lim), lim) - dly), -rl), rl)
-    tl = P[P_ROLL_LIM]
-    ds[ROLL_TORQUE] = P[P_ROLL_BW] * (min(max(cmd_r, -tl), tl) - trl)
+    ds[GIMBAL_PITCH], ds[GIMBAL_YAW], ds[ROLL_TORQUE] = actuator_rates(P, cmd_p, cmd_y, cmd_r, dlp, dly, trl)
 
     diag[DG_BAD_TANK] = bad_tank
     if not full:
