@@ -401,6 +401,7 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     operations) were ~20 % of the flight's time.
     """
     nt = int(P[P_N_TANKS])
+    wm = W_TANK0 + WT_BLOCK * nt
     rx = s[POS]
     ry = s[POS + 1]
     rz = s[POS + 2]
@@ -417,11 +418,38 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     dlp = s[GIMBAL_PITCH]
     dly = s[GIMBAL_YAW]
     trl = s[ROLL_TORQUE]
-    c11, c12, c13, c21, c22, c23, c31, c32, c33 = quat_to_dcm(q0, q1, q2, q3)
+
+    # ---- position on the rotating Earth, atmosphere, wind ---------------------------------
+    # first: US76 calls libm's exp and log, and every floating-point value live across a call
+    # is saved to the stack and reloaded (x86-64 has no callee-saved vector registers), so
+    # the fewer values exist here the better (with the mass properties, gravity and the
+    # rotation matrix computed after it: -0.7 % of a flight's instructions, bit for bit)
+    we = P[P_EARTH_RATE]
+    # geodetic altitude and the local east/north depend only on (p, z) and the direction of
+    # (x, y): they are the same in ECI and ECEF axes, so no rotation to ECEF is needed here
+    sl, cl, alt = geodetic_fast(rx, ry, rz)
+    temp, p_amb, rho, a_snd = us76(alt)
+    nw = int(P[P_N_WIND])
+    wix = 0.0
+    wiy = 0.0
+    wiz = 0.0
+    if nw > 0:
+        # the same linear interpolation with held ends as environment.wind.wind_en, with a
+        # bisection instead of np.searchsorted (which cost 12 % of this function; equality
+        # with wind_en is tested in tests/test_flight_physics.py)
+        w_e, w_n, seg = table_interp2_from(alt, wind, nw, 1, 2, int(ws[wm + WM_WIND_SEG]))
+        ws[wm + WM_WIND_SEG] = seg
+        pe = math.sqrt(rx * rx + ry * ry)
+        so = ry / pe
+        co = rx / pe
+        # east = (-sin lon, cos lon, 0), north = (-sin lat cos lon, -sin lat sin lon, cos lat),
+        # lon measured in the axes of r (ECI here): wind (east, north) -> ECI
+        wix = -so * w_e - sl * co * w_n
+        wiy = co * w_e - sl * so * w_n
+        wiz = cl * w_n
 
     # ---- mass properties: tank fill, slosh analog (Eqs 3-4), rigid body ---------------------
     full = mode != RHS_STAGE
-    wm = W_TANK0 + WT_BLOCK * nt
     same = not full and ws[wm + WM_VALID] == 1.0
     if same:
         for k in range(nt):
@@ -509,37 +537,14 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         # a NaN mass never matches its key, so the memo needs no further guard
         ws[wm + WM_VALID] = 1.0
 
-    # ---- gravity (J2), position on the rotating Earth, atmosphere, wind ---------------------
+    # ---- gravity (J2), the body -> ECI rotation -----------------------------------------------
     if P[P_GRAVITY] != 0.0:
         gx, gy, gz = gravity_j2(rx, ry, rz, P[P_GM], P[P_J2], P[P_RE])
     else:
         gx = 0.0
         gy = 0.0
         gz = 0.0
-    we = P[P_EARTH_RATE]
-    # geodetic altitude and the local east/north depend only on (p, z) and the direction of
-    # (x, y): they are the same in ECI and ECEF axes, so no rotation to ECEF is needed here
-    sl, cl, alt = geodetic_fast(rx, ry, rz)
-    temp, p_amb, rho, a_snd = us76(alt)
-    nw = int(P[P_N_WIND])
-    wix = 0.0
-    wiy = 0.0
-    wiz = 0.0
-    if nw > 0:
-        # the same linear interpolation with held ends as environment.wind.wind_en, with a
-        # bisection instead of np.searchsorted (which cost 12 % of this function; equality
-        # with wind_en is tested in tests/test_flight_physics.py)
-        w_e, w_n, seg = table_interp2_from(alt, wind, nw, 1, 2, int(ws[wm + WM_WIND_SEG]))
-        ws[wm + WM_WIND_SEG] = seg
-        pe = math.sqrt(rx * rx + ry * ry)
-        so = ry / pe
-        co = rx / pe
-        # east = (-sin lon, cos lon, 0), north = (-sin lat cos lon, -sin lat sin lon, cos lat),
-        # lon measured in the axes of r (ECI here): wind (east, north) -> ECI
-        wix = -so * w_e - sl * co * w_n
-        wiy = co * w_e - sl * so * w_n
-        wiz = cl * w_n
-
+    c11, c12, c13, c21, c22, c23, c31, c32, c33 = quat_to_dcm(q0, q1, q2, q3)
     # ---- aerodynamics -------------------------------------------------------------------------
     vrx = vx + we * ry - wix
     vry = vy - we * rx - wiy

@@ -40,11 +40,13 @@ def aero_coefficients(mach, table, n):
     return ca, cna, xcp
 
 
-@kernel
+@kernel(inline=True)
 def aero_coefficients_from(mach, table, n, guess):
     """:func:`aero_coefficients` from the Mach segment ``guess``
     (:func:`delta_sim.vehicle.propulsion.table_bracket_from`); also returns the segment's
-    first row, the next call's guess."""
+    first row, the next call's guess. Inlined into its caller (numba's inliner): a call from
+    :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs` saved and reloaded every value live
+    across it, ~1 % of a flight's instructions."""
     lo, hi, w = table_bracket_from(mach, table, n, guess)
     return (table[lo, A_CA] + w * (table[hi, A_CA] - table[lo, A_CA]),
             table[lo, A_CNA] + w * (table[hi, A_CNA] - table[lo, A_CNA]),
