@@ -2,7 +2,8 @@
 
 Layout of an output directory ``DIR``::
 
-    manifest.json        config hash + the chunks completed (the single source of truth)
+    manifest.json        config hash + the chunks completed, as of its last rewrite
+    manifest.journal     the chunks completed since: one JSON line each, appended
     campaign.yaml        the campaign file, verbatim
     vehicle.yaml         the vehicle file the campaign flew, verbatim (replay uses it)
     provenance.json      package version, git revision, config hash, versions, start time
@@ -16,8 +17,15 @@ Layout of an output directory ``DIR``::
 Every file is written to a temporary name in the same directory, flushed to disk and moved
 into place with ``os.replace`` (atomic on POSIX): no file is ever deleted or truncated before
 its replacement is complete. A chunk counts as done only once the manifest lists it, with
-the size and SHA-256 of each of its files; the manifest is rewritten (atomically) after the
-chunk's files are in place. After a kill at any moment, :meth:`ResultStore.open` removes
+the size and SHA-256 of each of its files: after the chunk's files are in place, its entry
+is appended to ``manifest.journal`` as one line and flushed to disk. The manifest is
+``manifest.json`` with the journal's entries applied (:func:`read_manifest`); a final line
+without its newline is an append a kill cut short, and its chunk is not done. Rewriting
+``manifest.json`` whole after every chunk cost time in proportion to the chunks already
+done (a quadratic campaign: ~44 ms a rewrite at 1,250 chunks, 0.34 s at 12,500); it is
+rewritten (atomically, and then the journal removed) only when the campaign opens, is
+repaired, stops or ends, and on :meth:`ResultStore.close`. Applying an entry twice (a kill
+between that rewrite and the removal) changes nothing. After a kill at any moment, :meth:`ResultStore.open` removes
 files the manifest does not list (the chunk that was being written), then checks every
 listed file on disk (present, same size and SHA-256; manifests written before checksums
 were recorded: a complete parquet read). A chunk with a missing or damaged file is
@@ -47,6 +55,7 @@ from delta_sim.errors import InputError
 from montecarlo.consolidate import dictionary_columns
 
 MANIFEST = "manifest.json"
+JOURNAL = "manifest.journal"
 RUNS = "runs.parquet"
 LOCK = ".lock"
 DAMAGED = "damaged"
@@ -181,6 +190,7 @@ class ResultStore:
         self.lock = lock
         #: one line per chunk found damaged on resume (and flown again)
         self.repaired: list[str] = []
+        self._journaled = 0  # chunks appended to the journal since manifest.json was written
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -221,6 +231,7 @@ class ResultStore:
                     del manifest["chunks"][name]
                 store._remove_orphans()
                 store._check_chunks()
+                store._save_manifest()  # the journal folded in
                 store._write_campaign_files(campaign)
                 return store
             if not resume and _foreign_files(root):
@@ -235,10 +246,18 @@ class ResultStore:
             raise
 
     def close(self) -> None:
-        """Release the directory lock (the store may not be written afterwards)."""
+        """Fold the journal into ``manifest.json`` and release the directory lock (the store
+        may not be written afterwards). Should that rewrite fail (a full disk), the journal
+        keeps every chunk and the next read applies it."""
         if self.lock is not None:
-            self.lock.release()
-            self.lock = None
+            try:
+                if self._journaled:
+                    self._save_manifest()
+            except OSError:
+                pass
+            finally:
+                self.lock.release()
+                self.lock = None
 
     def _write_campaign_files(self, campaign) -> None:
         atomic_write_bytes(self.root / "campaign.yaml", campaign.text.encode())
@@ -247,7 +266,20 @@ class ResultStore:
         atomic_write_bytes(self.root / "provenance.json", json.dumps(prov, indent=2).encode())
 
     def _save_manifest(self) -> None:
+        """Rewrite ``manifest.json`` whole (atomically), then drop the journal it now holds."""
         atomic_write_bytes(self.root / MANIFEST, json.dumps(self.manifest, indent=1).encode())
+        (self.root / JOURNAL).unlink(missing_ok=True)
+        self._journaled = 0
+
+    def _append_chunk(self, name: str) -> None:
+        """Record chunk ``name`` (already in :attr:`manifest`) as one journal line, on disk
+        before this returns."""
+        line = json.dumps({"chunk": name, "entry": self.manifest["chunks"][name]}, separators=(",", ":"))
+        with open(self.root / JOURNAL, "ab") as f:
+            f.write(line.encode() + b"\n")
+            f.flush()
+            os.fsync(f.fileno())
+        self._journaled += 1
 
     def _listed_files(self) -> set[Path]:
         files = set()
@@ -357,7 +389,7 @@ class ResultStore:
         }
         if getattr(result, "lost", ""):
             self.manifest["chunks"][name]["lost"] = result.lost  # failed rows: flown again on resume
-        self._save_manifest()
+        self._append_chunk(name)
 
     # ------------------------------------------------------------------ the end
     def consolidate(self, campaign) -> None:
@@ -367,6 +399,8 @@ class ResultStore:
         from montecarlo.consolidate import write_runs
         from montecarlo.runner import row_columns
 
+        if self._journaled:
+            self._save_manifest()  # manifest.json complete before runs.parquet is
         parts = [self.root / f for c in self.manifest["chunks"].values() for f in c["files"] if f.startswith("parts/")]
         meta = {META_KEY: json.dumps(provenance(campaign), sort_keys=True).encode(),
                 CAMPAIGN_KEY: campaign.text.encode(), VEHICLE_KEY: campaign.vehicle_text.encode()}
@@ -388,7 +422,37 @@ def read_manifest(root: str | os.PathLike, flag: str = "DIR") -> dict:
                                "restore it or start the campaign in a new directory") from None
     if not (isinstance(manifest, dict) and isinstance(manifest.get("chunks"), dict)):
         raise InputError(flag, f"{p} is damaged: not a campaign manifest (no 'chunks' mapping)")
+    try:
+        manifest["chunks"].update(journal_entries(root))
+    except ValueError as exc:
+        raise InputError(flag, f"{exc}: restore it or start the campaign in a new directory") from None
     return manifest
+
+
+def journal_entries(root: str | os.PathLike) -> dict:
+    """The chunk entries of ``manifest.journal`` (none when there is no journal), in order.
+
+    Each complete line (ending in a newline) is one chunk; a last line without its newline
+    is an append that a kill cut short: its chunk is not done, and it is left out. Raises
+    ValueError naming the file and line when a complete line is not a chunk entry."""
+    p = Path(root) / JOURNAL
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        return {}
+    except OSError as exc:
+        raise ValueError(f"{p} is unreadable ({type(exc).__name__})") from None
+    out = {}
+    for i, line in enumerate(data.split(b"\n")[:-1]):
+        try:
+            rec = json.loads(line)
+            name, entry = rec["chunk"], rec["entry"]
+            if not (isinstance(name, str) and isinstance(entry, dict) and isinstance(entry.get("files"), list)):
+                raise TypeError
+        except (ValueError, TypeError, KeyError):
+            raise ValueError(f"{p} is damaged at line {i + 1}") from None
+        out[name] = entry
+    return out
 
 
 def read_runs(root: str | os.PathLike, columns: list[str] | None = None, flag: str = "DIR",

@@ -174,6 +174,11 @@ def test_damaged_manifest_and_runs_table_are_one_line(tmp_path, capsys):
     refused(capsys, ["campaign", ROOT / "configs" / "quickstart.yaml", "--out", d, "--resume",
                      "--workers", "1", "--no-progress"], "--out", "manifest.json is damaged")
     (d / "manifest.json").write_bytes(good_manifest)
+    (d / "manifest.journal").write_bytes(b'{"chunk": "000000-0\n')  # a complete line, damaged
+    refused(capsys, ["replay", d, "--run", "0"], "manifest.journal is damaged at line 1")
+    refused(capsys, ["campaign", ROOT / "configs" / "quickstart.yaml", "--out", d, "--resume",
+                     "--workers", "1", "--no-progress"], "--out", "manifest.journal is damaged at line 1")
+    (d / "manifest.journal").unlink()
     runs = d / "runs.parquet"
     runs.write_bytes(runs.read_bytes()[:100])  # truncate -s 100
     with pytest.raises(InputError, match="runs.parquet is damaged"):

@@ -25,7 +25,7 @@ from montecarlo.engine import _Abort, run_campaign
 from montecarlo.replay import plot_replay, replay
 from montecarlo.sampling import draw_run
 from montecarlo.schema import load_campaign
-from montecarlo.store import read_histories, read_provenance, read_runs
+from montecarlo.store import read_histories, read_manifest, read_provenance, read_runs
 from montecarlo.testing import FAKE_BACKEND
 
 DATA = Path(__file__).parent / "data" / "campaigns"
@@ -211,16 +211,17 @@ def test_kill_and_resume(reference, tmp_path):
     try:
         while time.time() < deadline:
             if manifest.exists():
-                try:
-                    if json.loads(manifest.read_text())["chunks"]:
+                try:  # manifest.json and the journal of the chunks stored since
+                    if read_manifest(out)["chunks"]:
                         break
-                except (json.JSONDecodeError, KeyError):
-                    pass  # cannot happen with atomic writes; tolerated to fail below instead
+                except InputError:
+                    pass  # cannot happen with atomic writes and whole lines; tolerated to fail below instead
             time.sleep(0.01)
         proc.send_signal(signal.SIGKILL)
     finally:
         proc.wait(30)
-    done = json.loads(manifest.read_text())["chunks"]
+    done = read_manifest(out)["chunks"]
+    assert not json.loads(manifest.read_text())["chunks"]  # the chunks were in the journal only
     assert 1 <= len(done) < 3 and not (out / "runs.parquet").exists()  # killed mid-campaign
     s = run_campaign(c, out, workers=1, backend=FAKE, progress=False, resume=True)
     assert s.flown_runs == c.spec.draws - sum(len(v["run_ids"]) for v in done.values())

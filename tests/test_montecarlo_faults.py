@@ -23,7 +23,7 @@ from montecarlo.engine import _Abort, run_campaign
 from montecarlo.executors import MAX_ATTEMPTS, CampaignInterrupted
 from montecarlo.runner import detect_flight
 from montecarlo.schema import load_campaign
-from montecarlo.store import ResultStore, read_histories
+from montecarlo.store import ResultStore, read_histories, read_manifest
 from montecarlo.testing import FAKE_BACKEND, FakeBackend, WorkerKillingBackend
 
 DATA = Path(__file__).parent / "data" / "campaigns"
@@ -109,6 +109,59 @@ def test_a_missing_file_and_a_changed_byte_are_found(reference, tmp_path):
     assert_same_as_reference(reference, out, s.runs)
 
 
+# ---------------------------------------------------------------- the manifest's journal
+def test_the_journal_after_a_kill_a_torn_line_and_a_repeated_entry(reference, tmp_path):
+    # a campaign killed after two of its three chunks: manifest.json lists the first, the
+    # journal the second, then an append the kill cut short (no newline) and, as after a kill
+    # between the journal's fold into manifest.json and its removal, the first chunk again
+    from montecarlo.report.load import load_results
+
+    c, ref_out, _ = reference
+    out = tmp_path / "o"
+    with pytest.raises(_Abort):
+        run_campaign(c, out, workers=1, backend=FAKE, progress=False, abort_after_chunks=2)
+    assert not (out / "manifest.journal").exists()  # folded in when the store closed
+    m = json.loads((out / "manifest.json").read_text())
+    (first, e1), (second, e2) = sorted(m["chunks"].items())
+    del m["chunks"][second]
+    (out / "manifest.json").write_text(json.dumps(m))
+    line = lambda name, e: json.dumps({"chunk": name, "entry": e}).encode() + b"\n"  # noqa: E731
+    (out / "manifest.journal").write_bytes(line(second, e2) + line(first, e1) + line("000004-000005", e2)[:40])
+    assert sorted(read_manifest(out)["chunks"]) == [first, second]
+    res = load_results(out)  # the report of the killed campaign reads the journal's chunk too
+    assert sorted(res.runs["run_id"].unique()) == [0, 1, 2, 3] and not res.finished
+    s = run_campaign(c, out, workers=1, backend=FAKE, progress=False, resume=True)
+    assert s.flown_runs == 2  # the torn line's chunk is not done
+    assert_same_as_reference(reference, out, s.runs)
+    assert not (out / "manifest.journal").exists()
+    assert len(json.loads((out / "manifest.json").read_text())["chunks"]) == 3
+
+
+def test_a_damaged_journal_line_is_one_error_naming_it(reference, tmp_path):
+    c, ref_out, _ = reference
+    out = tmp_path / "o"
+    shutil.copytree(ref_out, out)
+    (out / "manifest.journal").write_bytes(b'{"chunk": "000000-000001", "entry": {"files": []}}\n{"chunk": 7}\n')
+    with pytest.raises(InputError, match=r"manifest\.journal is damaged at line 2"):
+        read_manifest(out)
+    with pytest.raises(InputError, match=r"manifest\.journal is damaged at line 2"):
+        run_campaign(c, out, workers=1, backend=FAKE, progress=False, resume=True)
+    # (the CLI's one line and exit status 2: tests/test_input_handling.py)
+
+
+def test_storing_a_chunk_appends_a_line_and_leaves_manifest_json_alone(tmp_path, monkeypatch):
+    # rewriting the whole manifest after every chunk made a campaign quadratic in its chunks
+    import montecarlo.store as store
+
+    writes = []
+    real = store.atomic_write_bytes
+    monkeypatch.setattr(store, "atomic_write_bytes", lambda path, data: (writes.append(path.name), real(path, data)))
+    c = make_campaign(tmp_path)
+    run_campaign(c, tmp_path / "o", workers=1, backend=FAKE, progress=False)
+    assert writes.count("manifest.json") == 2  # opened, and the journal folded in at the end
+    assert len(json.loads((tmp_path / "o" / "manifest.json").read_text())["chunks"]) == 3
+
+
 # ---------------------------------------------------------------- defect 3: pool workers killed
 def test_a_killed_pool_worker_costs_only_its_chunk(reference, tmp_path, capsys):
     c, _, _ = reference
@@ -168,9 +221,9 @@ def wait_for_chunks(out, n=1, timeout=90):
     deadline = time.time() + timeout
     while time.time() < deadline:
         try:
-            if len(json.loads((out / "manifest.json").read_text())["chunks"]) >= n:
+            if len(read_manifest(out)["chunks"]) >= n:  # manifest.json and its journal
                 return
-        except (OSError, json.JSONDecodeError, KeyError):
+        except (OSError, InputError):
             pass
         time.sleep(0.02)
     raise AssertionError("the campaign stored no chunk")

@@ -11,8 +11,9 @@ The layout (written by the campaign engine, ``montecarlo.store``):
   the provenance (package version, git revision, config hash).
 * ``parts/*.parquet``: the same rows, one file per finished chunk, while a campaign runs
   or after it was interrupted (then ``runs.parquet`` may be missing).
-* ``manifest.json``: the chunks completed and the files each wrote (a part file the
-  manifest does not list belongs to a chunk killed while being written and is ignored);
+* ``manifest.json`` and ``manifest.journal`` (:func:`montecarlo.store.read_manifest`): the
+  chunks completed and the files each wrote (a part file the manifest does not list belongs
+  to a chunk killed while being written and is ignored);
   ``campaign.yaml`` and ``vehicle.yaml`` (the files as run); ``provenance.json``.
 * ``histories/``: a parquet dataset partitioned by model (``model=bauer/...``), rows
   ``run_id, t_s, <channel>...``, often only for flagged runs.
@@ -47,7 +48,7 @@ import yaml
 
 from delta_sim.errors import InputError, parse_yaml
 from montecarlo.detect import FLAG_DTYPES
-from montecarlo.store import MANIFEST, META_KEY, RUNS
+from montecarlo.store import MANIFEST, META_KEY, RUNS, journal_entries
 
 #: Per-tank detector fields, stored as ``<tank>.<field>`` (:class:`montecarlo.detect.TankFlags`).
 TANK_FIELDS = tuple(FLAG_DTYPES)
@@ -222,6 +223,11 @@ def load_results(directory: str | Path, *, flag: str = "directory") -> CampaignR
     d = d.resolve()
 
     manifest = _read_json(d / MANIFEST)
+    if manifest is not None and isinstance(manifest.get("chunks"), dict):
+        try:  # the chunks stored since manifest.json was last rewritten (a running or killed campaign)
+            manifest["chunks"].update(journal_entries(d))
+        except ValueError:
+            manifest = None  # a damaged journal is read as a damaged manifest: every part file
     runs_path = d / RUNS_FILE
     if runs_path.is_file():
         table, meta = _open_table([runs_path], flag)
