@@ -24,8 +24,11 @@ without its newline is an append a kill cut short, and its chunk is not done. Re
 ``manifest.json`` whole after every chunk cost time in proportion to the chunks already
 done (a quadratic campaign: ~44 ms a rewrite at 1,250 chunks, 0.34 s at 12,500); it is
 rewritten (atomically, and then the journal removed) only when the campaign opens, is
-repaired, stops or ends, and on :meth:`ResultStore.close`. Applying an entry twice (a kill
-between that rewrite and the removal) changes nothing. After a kill at any moment, :meth:`ResultStore.open` removes
+repaired, stops or ends, and on :meth:`ResultStore.close`. A kill between that rewrite and
+the removal leaves entries applied twice: the same entry changes nothing, and a chunk the
+rewrite had dropped (damaged, or lost with its worker) comes back only to be dropped again by
+the next open. Readers take the journal before ``manifest.json``, so that a fold in between
+loses nothing. After a kill at any moment, :meth:`ResultStore.open` removes
 files the manifest does not list (the chunk that was being written), then checks every
 listed file on disk (present, same size and SHA-256; manifests written before checksums
 were recorded: a complete parquet read). A chunk with a missing or damaged file is
@@ -83,6 +86,20 @@ def atomic_write_table(path: Path, table: pa.Table) -> tuple[int, str]:
     data = sink.getvalue()
     atomic_write_bytes(path, data)
     return data.size, hashlib.sha256(data).hexdigest()
+
+
+def _fsync_directory(path: Path) -> None:
+    """Flush a directory's entries (a rename in it) to disk, where the OS allows it."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - e.g. Windows, where directories cannot be opened
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover - file systems that refuse a directory fsync
+        pass
+    finally:
+        os.close(fd)
 
 
 def file_digest(path: Path) -> tuple[int, str]:
@@ -266,9 +283,13 @@ class ResultStore:
         atomic_write_bytes(self.root / "provenance.json", json.dumps(prov, indent=2).encode())
 
     def _save_manifest(self) -> None:
-        """Rewrite ``manifest.json`` whole (atomically), then drop the journal it now holds."""
+        """Rewrite ``manifest.json`` whole (atomically), then drop the journal it now holds
+        (the directory flushed in between: the new name is on disk before the journal goes)."""
         atomic_write_bytes(self.root / MANIFEST, json.dumps(self.manifest, indent=1).encode())
-        (self.root / JOURNAL).unlink(missing_ok=True)
+        journal = self.root / JOURNAL
+        if journal.exists():
+            _fsync_directory(self.root)
+            journal.unlink()
         self._journaled = 0
 
     def _append_chunk(self, name: str) -> None:
@@ -415,17 +436,20 @@ def _foreign_files(root: Path) -> bool:
 def read_manifest(root: str | os.PathLike, flag: str = "DIR") -> dict:
     """``manifest.json`` of a campaign directory; InputError naming ``flag`` when it is damaged."""
     p = Path(root) / MANIFEST
+    # the journal first: should the campaign fold it into manifest.json in between, the
+    # manifest.json read next holds its chunks (read the other way round, they would be lost)
+    try:
+        journal = journal_entries(root)
+    except ValueError as exc:
+        raise InputError(flag, f"{exc}: restore it or start the campaign in a new directory") from None
     try:
         manifest = json.loads(p.read_text())
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise InputError(flag, f"{p} is damaged or unreadable ({type(exc).__name__}): "
                                "restore it or start the campaign in a new directory") from None
     if not (isinstance(manifest, dict) and isinstance(manifest.get("chunks"), dict)):
         raise InputError(flag, f"{p} is damaged: not a campaign manifest (no 'chunks' mapping)")
-    try:
-        manifest["chunks"].update(journal_entries(root))
-    except ValueError as exc:
-        raise InputError(flag, f"{exc}: restore it or start the campaign in a new directory") from None
+    manifest["chunks"].update(journal)
     return manifest
 
 
@@ -447,12 +471,24 @@ def journal_entries(root: str | os.PathLike) -> dict:
         try:
             rec = json.loads(line)
             name, entry = rec["chunk"], rec["entry"]
-            if not (isinstance(name, str) and isinstance(entry, dict) and isinstance(entry.get("files"), list)):
+            if not (isinstance(name, str) and _is_chunk_entry(entry)):
                 raise TypeError
-        except (ValueError, TypeError, KeyError):
+        except (ValueError, TypeError, KeyError, RecursionError):
             raise ValueError(f"{p} is damaged at line {i + 1}") from None
         out[name] = entry
     return out
+
+
+def _is_chunk_entry(entry) -> bool:
+    """Whether ``entry`` has the fields a chunk's manifest entry is read by: its run ids, its
+    files, and a size for every file it has a checksum of."""
+    if not (isinstance(entry, dict) and isinstance(entry.get("run_ids"), list) and entry["run_ids"]
+            and all(isinstance(r, int) for r in entry["run_ids"])
+            and isinstance(entry.get("files"), list) and entry["files"]
+            and all(isinstance(f, str) for f in entry["files"])):
+        return False
+    sha = entry.get("sha256", {})
+    return isinstance(sha, dict) and all(isinstance(entry.get("bytes"), dict) and f in entry["bytes"] for f in sha)
 
 
 def read_runs(root: str | os.PathLike, columns: list[str] | None = None, flag: str = "DIR",

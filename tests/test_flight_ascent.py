@@ -124,7 +124,7 @@ def test_the_record_rate_does_not_change_the_flight(booster):
     # a record evaluates the RHS at the next step's start, and the propagator reuses that
     # evaluation as the step's first RK4 stage: at 50 Hz every record is followed by a
     # flight-computer sample (which changes the commands the stage was evaluated with), at
-    # 20 Hz every other one, at 0.5 Hz the records are 100 steps apart; the flight through
+    # 20 Hz every other one, at 0.5 Hz the records are 400 steps apart; the flight through
     # the throttle ramp (125-130 s, where t + h and the next step's t differ in the last bit
     # at some steps) must be the same bit for bit
     runs = {hz: prepare([booster], "bauer_split", 140.0, output_rate_hz=hz) for hz in (50.0, 20.0, 0.5)}

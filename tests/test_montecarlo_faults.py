@@ -141,9 +141,16 @@ def test_a_damaged_journal_line_is_one_error_naming_it(reference, tmp_path):
     c, ref_out, _ = reference
     out = tmp_path / "o"
     shutil.copytree(ref_out, out)
-    (out / "manifest.journal").write_bytes(b'{"chunk": "000000-000001", "entry": {"files": []}}\n{"chunk": 7}\n')
-    with pytest.raises(InputError, match=r"manifest\.journal is damaged at line 2"):
-        read_manifest(out)
+    m = json.loads((out / "manifest.json").read_text())
+    name, entry = sorted(m["chunks"].items())[0]
+    good = json.dumps({"chunk": name, "entry": entry}).encode() + b"\n"
+    # not a chunk entry: no entry; no run ids (read as one, it would list none of the chunk's
+    # runs and leave its files to be deleted as orphans); nesting deeper than the parser goes
+    for bad in (b'{"chunk": 7}', json.dumps({"chunk": name, "entry": {"files": entry["files"]}}).encode(),
+                b"[" * 100_000):
+        (out / "manifest.journal").write_bytes(good + bad + b"\n")
+        with pytest.raises(InputError, match=r"manifest\.journal is damaged at line 2"):
+            read_manifest(out)
     with pytest.raises(InputError, match=r"manifest\.journal is damaged at line 2"):
         run_campaign(c, out, workers=1, backend=FAKE, progress=False, resume=True)
     # (the CLI's one line and exit status 2: tests/test_input_handling.py)

@@ -222,18 +222,24 @@ def load_results(directory: str | Path, *, flag: str = "directory") -> CampaignR
         raise InputError(flag, f"not a directory: {d}")
     d = d.resolve()
 
+    # the chunks stored since manifest.json was last rewritten (a running or killed campaign),
+    # read first: should the campaign fold them into manifest.json in between, it holds them
+    try:
+        journal = journal_entries(d)
+    except ValueError:
+        journal = None  # damaged: the parts are listed as with a damaged manifest (every file)
     manifest = _read_json(d / MANIFEST)
-    if manifest is not None and isinstance(manifest.get("chunks"), dict):
-        try:  # the chunks stored since manifest.json was last rewritten (a running or killed campaign)
-            manifest["chunks"].update(journal_entries(d))
-        except ValueError:
-            manifest = None  # a damaged journal is read as a damaged manifest: every part file
+    listing = manifest
+    if journal is None:
+        listing = None
+    elif manifest is not None and isinstance(manifest.get("chunks"), dict):
+        manifest["chunks"].update(journal)
     runs_path = d / RUNS_FILE
     if runs_path.is_file():
         table, meta = _open_table([runs_path], flag)
         source, finished = RUNS_FILE, True
     else:
-        parts = _listed_parts(d, manifest)
+        parts = _listed_parts(d, listing)
         if not parts:
             raise InputError(flag, f"no campaign results in {d}: neither {RUNS_FILE} nor completed chunks in {PARTS_DIR}/")
         table, meta = _open_table(parts, flag)
@@ -381,7 +387,7 @@ def _read_json(path: Path) -> dict | None:
         return None
     try:
         data = json.loads(path.read_text())
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return None
     return data if isinstance(data, dict) else None
 
