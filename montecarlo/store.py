@@ -434,7 +434,9 @@ def _foreign_files(root: Path) -> bool:
 
 
 def read_manifest(root: str | os.PathLike, flag: str = "DIR") -> dict:
-    """``manifest.json`` of a campaign directory; InputError naming ``flag`` when it is damaged."""
+    """The manifest of a campaign directory: ``manifest.json`` with the chunks of
+    ``manifest.journal`` applied (module docstring); InputError naming ``flag`` when either
+    is damaged."""
     p = Path(root) / MANIFEST
     # the journal first: should the campaign fold it into manifest.json in between, the
     # manifest.json read next holds its chunks (read the other way round, they would be lost)
