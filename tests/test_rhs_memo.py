@@ -87,7 +87,6 @@ def test_stage_mode_with_memo_hits_and_misses_equals_full(model, t0):
     assert np.array_equal(dg[DG_TANK0:], before)
 
 
-
 @pytest.mark.parametrize("model", ["bauer", "pendulum"])
 def test_the_commands_enter_the_rhs_only_through_the_actuator_rates(model):
     # the propagator reuses a record's RHS evaluation as the next step's first stage and,
