@@ -7,9 +7,15 @@ sampling, which imports the schema: a cycle)."""
 from __future__ import annotations
 
 import numpy as np
+import pyarrow as pa
 
 from montecarlo import severity as sev
 from montecarlo.detect import FLAG_DTYPES
+
+
+#: the Arrow type of each column dtype of the results table (the part files and runs.parquet)
+ARROW_TYPES = {"int64": pa.int64(), "int8": pa.int8(), "bool": pa.bool_(), "float64": pa.float64(),
+               "string": pa.string()}
 
 
 def flag_columns(tanks: tuple[str, ...]) -> dict[str, str]:

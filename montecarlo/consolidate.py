@@ -25,10 +25,11 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from montecarlo.columns import ARROW_TYPES
+
 #: Rows per row group of runs.parquet (~ 20 MB of float columns at 130 columns).
 ROW_GROUP_ROWS = 20_000
 
-_ARROW = {"int64": pa.int64(), "int8": pa.int8(), "bool": pa.bool_(), "float64": pa.float64(), "string": pa.string()}
 
 
 def _first_run_id(path: Path) -> int:
@@ -39,7 +40,8 @@ def _first_run_id(path: Path) -> int:
 def _part_keys(path: Path) -> tuple[int, list[str]]:
     """A part's first run id and its column names, from its footer alone where its statistics
     give the id (the writer's default), else by reading the column."""
-    meta = pq.ParquetFile(path).metadata
+    with pq.ParquetFile(path) as f:
+        meta = f.metadata
     names = meta.schema.to_arrow_schema().names
     if meta.num_rows == 0:
         return -1, names
@@ -48,6 +50,15 @@ def _part_keys(path: Path) -> tuple[int, list[str]]:
     if all(st is not None and st.has_min_max for st in stats):
         return int(min(st.min for st in stats)), names
     return _first_run_id(path), names
+
+
+def _read_part(path: Path) -> pa.Table:
+    """A part file's table. ``ParquetFile.read`` rather than ``pq.read_table``: the same table
+    (a single file, no partitioning in its path), without the dataset layer that
+    ``read_table`` builds for every call: 1.9 against 4.6 ms for a chunk of 16 rows and 77
+    columns, ~0.3 ms per draw of a campaign (issue 15, the machinery's share)."""
+    with pq.ParquetFile(path) as f:
+        return f.read(use_threads=False)
 
 
 def _conformed(part: pa.Table, schema: pa.Schema) -> pa.Table:
@@ -95,7 +106,7 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
     extra = sorted({n for p in parts for n in keys[p][1]} - set(fixed))
     names = list(fixed) + extra
     dtypes = {**fixed, **{c: "float64" for c in extra}}
-    schema = pa.schema([pa.field(c, _ARROW[dtypes[c]]) for c in names])
+    schema = pa.schema([pa.field(c, ARROW_TYPES[dtypes[c]]) for c in names])
     tmp = out.with_name(f".{out.name}.tmp")
     writer = None
     buffer: list[pa.Table] = []
@@ -107,7 +118,7 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
 
     try:
         for p in parts or [None]:
-            table = _conformed(pq.read_table(p, use_threads=False), schema) if p is not None else schema.empty_table()
+            table = _conformed(_read_part(p), schema) if p is not None else schema.empty_table()
             if writer is None:
                 meta = _pandas_metadata(p, names, extra, schema)
                 meta.update(metadata)

@@ -113,7 +113,7 @@ def _staged(campaign, store, pool, todo, backend, progress):
     if tally is not None:  # rows stored before a resume count at the checkpoints (their columns only)
         for f in (f for c in store.manifest["chunks"].values() for f in c["files"] if f.startswith("parts/")):
             path = store.root / f
-            tally.add(pd.read_parquet(path, columns=tally.columns(pq.read_schema(path).names)))
+            tally.add(pq.read_table(path, columns=tally.columns(pq.read_schema(path).names)))
     for n, ids in stopping.segments(campaign.spec, todo):
         chunks = plan_chunks(ids, campaign.spec.chunk_size)
         for result in pool.run(campaign, chunks, backend) if chunks else ():

@@ -97,7 +97,7 @@ def replay(out_dir: str | os.PathLike, run_id: int, model: str | None = None, ba
     # Fly only the models asked for: a campaign restricted to them (same draws).
     sub = dataclasses.replace(campaign, spec=campaign.spec.model_copy(update={"models": list(models)}))
     res = run_chunk(sub, [run_id], backend, keep_flights=True)
-    replayed = res.rows
+    replayed = res.rows.to_pandas()
     diffs: dict = {}
     for m in models:
         a = stored[stored.model == m].iloc[0]

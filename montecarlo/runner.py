@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 
 from delta_sim.errors import InputError
@@ -32,7 +31,7 @@ from montecarlo.detect import FLAG_DTYPES, TankFlags, Thresholds, detect_tank
 from montecarlo.sampling import dispersed_mapping
 from montecarlo import severity as sev
 from montecarlo.columns import (  # noqa: F401  (summary_names, numeric_columns re-exported)
-    dispersion_dtype as _dispersion_dtype, flag_columns as _flag_columns, numeric_columns,
+    ARROW_TYPES, dispersion_dtype as _dispersion_dtype, flag_columns as _flag_columns, numeric_columns,
     summary_names, summary_values as _summary_values,
 )
 
@@ -48,7 +47,7 @@ class ChunkResult:
     """What one chunk produced (plain data: crosses process boundaries)."""
 
     run_ids: list[int]
-    rows: pd.DataFrame  #: one row per (run id, model)
+    rows: pa.Table  #: one row per (run id, model) (:func:`tabulate`; ``rows.to_pandas()``)
     histories: dict[str, pa.Table]  #: model -> histories of the kept runs (may be empty)
     flight_s: float = 0.0  #: wall time inside simulate, s (benchmark only, not stored in rows)
     total_s: float = 0.0  #: wall time of the whole chunk, s
@@ -82,27 +81,31 @@ def _text(v) -> str | None:
     return None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)
 
 
-def tabulate(campaign, rows: list[dict]) -> pd.DataFrame:
-    """Rows as a DataFrame with the fixed column order and dtypes; ``flight.*`` sorted after
-    (float64). A key a row lacks is a missing value (NaN; None in a string column).
+def tabulate(campaign, rows: list[dict]) -> pa.Table:
+    """Rows as an Arrow table with the fixed columns in order and their types
+    (:data:`montecarlo.columns.ARROW_TYPES`), then ``flight.*`` sorted (float64): the table a
+    chunk's part file stores. A key a row lacks is a missing value (NaN; null in a string
+    column); ``table.to_pandas()`` is the DataFrame.
 
-    Built column by column with numpy (the DataFrame of dicts and a pandas ``astype`` per
-    column cost ~15 ms a chunk); the same frame, value for value and dtype for dtype
-    (tests/test_campaign_machinery.py), but for a choice of numbers and words: its numbers
-    read ``str(value)`` whatever else the chunk drew (the DataFrame of dicts read the int 0 as
-    '0.0' in a chunk with floats and no word, so a row depended on its chunk)."""
+    Built column by column with numpy, then Arrow, with no pandas DataFrame on the way: the
+    DataFrame and pyarrow's conversion of it were ~4.6 ms a chunk of 16 rows and 77 columns
+    against ~0.4 ms (issue 15, the machinery's share). The table is the DataFrame of dicts,
+    value for value and type for type (tests/test_campaign_machinery.py), but for a choice of
+    numbers and words: its numbers read ``str(value)`` whatever else the chunk drew (the
+    DataFrame of dicts read the int 0 as '0.0' in a chunk with floats and no word, so a row
+    depended on its chunk)."""
     fixed = row_columns(campaign)
     extra = sorted({k for r in rows for k in r} - set(fixed))
-    # one index object for every column: the frame need not align the columns' own indexes
-    # (that alignment was half of the frame's ~4 ms a chunk)
-    index = pd.RangeIndex(len(rows))
-    cols = {}
+    names, arrays = [], []
     for c, dt in [*fixed.items(), *((c, "float64") for c in extra)]:
         vals = [r.get(c, math.nan) for r in rows]
-        # a Series with an explicit dtype: pandas would infer its own string dtype from the array
-        arr = np.array([_text(v) for v in vals], dtype=object) if dt == "string" else np.array(vals, dtype=dt)
-        cols[c] = pd.Series(arr, dtype=arr.dtype, index=index, copy=False)
-    return pd.DataFrame(cols, columns=list(cols), index=index)
+        if dt == "string":
+            arrays.append(pa.array([_text(v) for v in vals], type=pa.string()))
+        else:
+            # from_pandas: NaN is a missing value (null), as in pyarrow's conversion of a DataFrame
+            arrays.append(pa.array(np.array(vals, dtype=dt), type=ARROW_TYPES[dt], from_pandas=True))
+        names.append(c)
+    return pa.Table.from_arrays(arrays, names=names)
 
 
 def _tank_radius(result, tank: str) -> float:
@@ -175,15 +178,19 @@ def _nonfinite_time(result) -> float:
     return float(t[-1]) if len(t) else math.nan
 
 
-def flagged_run_ids(rows: pd.DataFrame) -> set[int]:
-    """The run ids of a results table with a flagged row: rotary, unstable or diverged, or a
-    status other than ok (column-wise: the parent process counts each chunk's, and a
-    row-by-row pass cost ~25 ms a chunk)."""
+def flagged_run_ids(rows) -> set[int]:
+    """The run ids of a results table (an Arrow table or a DataFrame) with a flagged row:
+    rotary, unstable or diverged, or a status other than ok (column-wise: the parent process
+    counts each chunk's, and a row-by-row pass cost ~25 ms a chunk)."""
     if not len(rows):
         return set()
-    mask = (rows["rotary"].to_numpy(dtype=bool) | rows["unstable"].to_numpy(dtype=bool)
-            | rows["diverged"].to_numpy(dtype=bool) | (rows["status"].to_numpy(dtype=object) != STATUS_OK))
-    return {int(r) for r in rows["run_id"].to_numpy()[mask]}
+
+    def col(name, dtype):
+        return np.asarray(rows[name], dtype=dtype)
+
+    mask = (col("rotary", bool) | col("unstable", bool) | col("diverged", bool)
+            | (col("status", object) != STATUS_OK))
+    return {int(r) for r in col("run_id", np.int64)[mask]}
 
 
 def _history_table(run_ids: list[int], results: list, step: int, patterns) -> pa.Table | None:
@@ -284,8 +291,8 @@ def run_chunk(campaign, run_ids: list[int], backend=None, keep_flights: bool = F
 
     t0 = time.perf_counter()
     keep = spec.output.keep_histories
-    df = tabulate(campaign, rows)
-    flagged_runs = flagged_run_ids(df)
+    runs = tabulate(campaign, rows)
+    flagged_runs = flagged_run_ids(runs)
     histories: dict[str, pa.Table] = {}
     if keep != "none":
         for model, (ids, results) in flown.items():
@@ -299,7 +306,7 @@ def run_chunk(campaign, run_ids: list[int], backend=None, keep_flights: bool = F
     timings["tables_s"] += time.perf_counter() - t0
     return ChunkResult(
         run_ids=list(run_ids),
-        rows=df,
+        rows=runs,
         histories=histories,
         flight_s=timings["flight_s"],
         total_s=time.perf_counter() - t_start,

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
 from montecarlo.schema import requirement_column
 from montecarlo.tolerance import FAILED, MET, verdict
@@ -85,8 +86,9 @@ class Tally:
                 keep.append(c)
         return [c for c in keep if c in names]
 
-    def add(self, rows: pd.DataFrame) -> None:
-        self.frames.append(rows[self.columns(list(rows.columns))].copy())
+    def add(self, rows: pa.Table) -> None:
+        """Keep the rule's columns of a chunk's rows (:func:`montecarlo.runner.tabulate`)."""
+        self.frames.append(rows.select(self.columns(rows.column_names)).to_pandas())
 
     def decide(self, n: int) -> Decision:
         """Judge the rule on the runs with ``run_id < n`` (all of them must be complete)."""

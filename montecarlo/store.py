@@ -397,7 +397,7 @@ class ResultStore:
             put(d / f"part-{name}.parquet", table)
         parts = self.root / "parts"
         parts.mkdir(exist_ok=True)
-        put(parts / f"runs-{name}.parquet", pa.Table.from_pandas(result.rows, preserve_index=False))
+        put(parts / f"runs-{name}.parquet", result.rows)
         self.manifest["chunks"][name] = {
             "run_ids": sorted(int(r) for r in result.run_ids),
             "files": files,

@@ -114,7 +114,7 @@ def test_campaign_default_designs_once_on_the_nominal_vehicle(tmp_path):
     filepd = load_campaign(_campaign_file(tmp_path, "p", BOOSTER, "autopilot: file"))
     assert designed.vehicle_mapping["autopilot"] == frozen.vehicle_mapping["autopilot"]
     assert "pd" in filepd.vehicle_mapping["autopilot"]
-    rows = [run_chunk(c, [0, 1]).rows for c in (designed, frozen, filepd)]
+    rows = [run_chunk(c, [0, 1]).rows.to_pandas() for c in (designed, frozen, filepd)]
     cols = [c for c in rows[0].columns if c.startswith("flight.") or c.endswith("max_amplitude_m")]
     assert rows[0][cols].equals(rows[1][cols])
     assert not rows[0][cols].equals(rows[2][cols])

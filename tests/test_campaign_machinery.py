@@ -43,8 +43,9 @@ def _row_by_row(df):
 
 
 def test_flagged_run_ids_agrees_with_the_row_by_row_definition(campaign):
-    rows = run_chunk(campaign, [0, 1, 2, 3], FAKE_BACKEND).rows
-    assert flagged_run_ids(rows) == _row_by_row(rows)
+    table = run_chunk(campaign, [0, 1, 2, 3], FAKE_BACKEND).rows
+    rows = table.to_pandas()
+    assert flagged_run_ids(table) == flagged_run_ids(rows) == _row_by_row(rows)
     clean = rows.copy()
     for c in ("rotary", "unstable", "diverged"):
         clean[c] = False
@@ -56,7 +57,7 @@ def test_flagged_run_ids_agrees_with_the_row_by_row_definition(campaign):
         df.loc[df.index[3], col] = value
         want = {int(df.loc[df.index[3], "run_id"])}
         assert flagged_run_ids(df) == want == _row_by_row(df), col
-    assert flagged_run_ids(rows.iloc[:0]) == set()
+    assert flagged_run_ids(rows.iloc[:0]) == set() == flagged_run_ids(table.slice(0, 0))
 
 
 def test_the_pool_hands_out_the_next_chunk_before_the_caller_stores_one(campaign):
@@ -180,14 +181,35 @@ def test_tabulate_equals_the_dataframe_of_dicts(campaign, monkeypatch):
     del rows[5]["rotary"]
     for case in (rows, seen["rows"], []):
         got, want = tabulate(campaign, case), _tabulate_by_pandas(campaign, case)
-        pd.testing.assert_frame_equal(got, want, check_exact=True)
-        # and the part file written from it: the same arrow table, pandas metadata included
-        assert pa.Table.from_pandas(got, preserve_index=False).equals(
-            pa.Table.from_pandas(want, preserve_index=False), check_metadata=True)
-    got = tabulate(campaign, rows)
-    assert got.loc[1, "message"] is None and got.loc[2, "message"] is None and got.loc[4, "status"] is None
+        # the part file's table: pyarrow's conversion of the DataFrame of dicts, column for
+        # column and type for type (without the pandas metadata, which the part no longer
+        # stores: reading it back gives the same dtypes, and runs.parquet's metadata is
+        # computed from the first part as before)
+        arrow = pa.Table.from_pandas(want, preserve_index=False).replace_schema_metadata(None)
+        if not case:  # no rows: pyarrow gave the string columns its null type; the table keeps string
+            assert [f.type for f in got.schema if f.name == "model"] == [pa.string()]
+            arrow = arrow.cast(got.schema)
+        assert got.equals(arrow)
+        if case:  # and a part file read back: the same DataFrame as from the part stored before
+            pd.testing.assert_frame_equal(pd.read_parquet(_parquet_bytes(got)),
+                                          pd.read_parquet(_parquet_bytes(pa.Table.from_pandas(want, preserve_index=False))),
+                                          check_exact=True)
+    got = tabulate(campaign, rows).to_pandas()
+    assert pd.isna(got.loc[1, "message"]) and pd.isna(got.loc[2, "message"]) and pd.isna(got.loc[4, "status"])
     assert math.isnan(got.loc[0, flight]) and math.isnan(got.loc[3, flight])
-    assert got["model"].dtype == object and got["run_id"].dtype == np.int64
+    assert got["run_id"].dtype == np.int64 and got["rotary"].dtype == bool
+
+
+def _parquet_bytes(table):
+    """An Arrow table as a Parquet file in memory (as a part is stored)."""
+    import io
+
+    import pyarrow.parquet as pq
+
+    buf = io.BytesIO()
+    pq.write_table(table, buf)
+    buf.seek(0)
+    return buf
 
 
 def test_a_mixed_choice_reads_the_same_whatever_the_chunking(tmp_path):
@@ -212,12 +234,12 @@ def test_a_mixed_choice_reads_the_same_whatever_the_chunking(tmp_path):
     c = load_campaign(tmp_path / "c.yaml", backend=FAKE_BACKEND)
     col = "tanks.hutton.zeta_t"
     assert row_columns(c)[col] == "string"
-    whole = run_chunk(c, list(range(12)), FAKE_BACKEND).rows
+    whole = run_chunk(c, list(range(12)), FAKE_BACKEND).rows.to_pandas()
     values = set(whole[col])
     assert {"0", "0.002", "smooth_wall"} <= values and "0.0" not in values
     # a chunk that draws 0 and 0.002 but no word (the old table read 0 as '0.0' there)
     first = {v: int(whole.run_id[whole[col] == v].iloc[0]) for v in ("0", "0.002")}
-    pair = run_chunk(c, sorted(first.values()), FAKE_BACKEND).rows
+    pair = run_chunk(c, sorted(first.values()), FAKE_BACKEND).rows.to_pandas()
     for v, r in first.items():
         assert set(pair.loc[pair.run_id == r, col]) == {v}
 

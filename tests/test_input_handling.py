@@ -266,7 +266,7 @@ def test_default_detection_does_not_flag_nominal_flights(tmp_path, vehicle):
     # derived: 3 lift-off LOX periods (1.69 s, Eq 1) -> 5.5 s; 3 windows; 2 x (8 s kick + window)
     assert (det.window_s, det.min_duration_s, det.growth_window_s) == (5.5, 16.5, 27.0)
     res = run_chunk(c, [0])
-    rows = res.rows.set_index("model")
+    rows = res.rows.to_pandas().set_index("model")
     assert (rows.status == "ok").all()
     assert not rows.unstable.any() and not rows.diverged.any(), rows[["unstable", "diverged"]]
     assert not rows.loc["pendulum", "rotary"]
