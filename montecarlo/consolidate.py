@@ -21,7 +21,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -72,17 +71,14 @@ def _conformed(part: pa.Table, schema: pa.Schema) -> pa.Table:
     return table.take(pa.compute.sort_indices(table, sort_keys=[("run_id", "ascending"), ("model", "ascending")]))
 
 
-def _pandas_metadata(first: Path | None, names: list[str], extra: list[str], schema: pa.Schema) -> dict:
-    """The schema metadata pandas gives the first part's rows in the file's columns (what
-    ``read_parquet`` restores the dtypes from)."""
-    df = pd.read_parquet(first) if first is not None else pd.DataFrame(columns=names)
-    for c in names:
-        if c not in df.columns:
-            df[c] = None
-    df = df[names]
-    for c in extra:
-        df[c] = df[c].astype("float64")
-    return dict(pa.Table.from_pandas(df, schema=schema, preserve_index=False).schema.metadata or {})
+def _pandas_metadata(schema: pa.Schema) -> dict:
+    """The schema metadata pandas gives a frame of ``schema``'s columns and types (what
+    ``read_parquet`` restores the dtypes from), from an empty frame of those types. It had
+    been read off the first part (``read_parquet`` of it, ~16 ms a campaign; the same
+    metadata for the parts tested), so it depended on that part's values: a string column
+    with no value in the first chunk read as pandas' ``empty`` object column."""
+    empty = schema.empty_table().to_pandas()
+    return dict(pa.Table.from_pandas(empty, schema=schema, preserve_index=False).schema.metadata or {})
 
 
 def dictionary_columns(schema: pa.Schema) -> list[str]:
@@ -120,7 +116,7 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
         for p in parts or [None]:
             table = _conformed(_read_part(p), schema) if p is not None else schema.empty_table()
             if writer is None:
-                meta = _pandas_metadata(p, names, extra, schema)
+                meta = _pandas_metadata(schema)
                 meta.update(metadata)
                 writer = pq.ParquetWriter(tmp, schema.with_metadata(meta),
                                           use_dictionary=dictionary_columns(schema))

@@ -40,6 +40,7 @@ refused with :class:`~delta_sim.errors.InputError`; the lock dies with its proce
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -161,8 +162,13 @@ def _try_lock(fd: int) -> bool:
         return False
 
 
+@functools.cache
 def git_revision() -> str:
-    """``git rev-parse HEAD`` of the source tree (``+dirty`` if modified), or "unknown"."""
+    """``git rev-parse HEAD`` of the source tree (``+dirty`` if modified), or "unknown".
+
+    Asked once per process: the tree as the first campaign opened, so that an edit or a
+    commit while a campaign runs does not give its ``runs.parquet`` a revision other than
+    its ``provenance.json`` (and the second pair of git processes cost ~5 ms a campaign)."""
     here = Path(__file__).resolve().parent
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=10)

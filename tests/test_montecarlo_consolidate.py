@@ -74,8 +74,10 @@ def test_a_part_with_an_all_null_column_or_no_statistics(tmp_path):
 
 def test_the_file_keeps_pandas_metadata_for_every_column(tmp_path):
     """runs.parquet's schema carries pandas' metadata (what read_parquet restores dtypes and
-    the column order from), derived from the first part and naming every column of the file,
-    beside the campaign's own keys."""
+    the column order from), derived from the file's column types and naming every column of
+    the file, beside the campaign's own keys: what pyarrow gives the DataFrame of the first
+    part (how it was derived before), and the same whatever that part holds (a string column
+    with no value in it read as pandas' 'empty' object column)."""
     parts = {"p1.parquet": _part([2, 3], flight=False), "p0.parquet": _part([0, 1])}
     for name, df in parts.items():
         pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp_path / name)
@@ -88,3 +90,11 @@ def test_the_file_keeps_pandas_metadata_for_every_column(tmp_path):
     types = {c["name"]: c["pandas_type"] for c in meta["columns"]}
     assert types["run_id"] == "int64" and types["lox.rotary"] == "bool" and types["flight.a"] == "float64"
     assert meta["index_columns"] == []
+    first = pd.read_parquet(tmp_path / "p0.parquet")[list(FIXED) + ["flight.a", "flight.b"]]
+    assert pa.Table.from_pandas(first, schema=schema.remove_metadata(), preserve_index=False).schema.pandas_metadata == meta
+    quiet = _part([0, 1])
+    quiet["message"] = None
+    pq.write_table(pa.Table.from_pandas(quiet, preserve_index=False), tmp_path / "p0.parquet")
+    assert pq.read_schema(tmp_path / "p0.parquet").field("message").type == pa.null()
+    write_runs([tmp_path / n for n in parts], out, FIXED, {b"k": b"v"})
+    assert pq.read_schema(out).pandas_metadata == meta
