@@ -24,7 +24,10 @@ In one invocation, after a warm-up (numba compilation / cache load excluded):
    projected to the target's 1000 draws (``(1000 x per draw + once) / (1000 x flights per
    draw)``): at 24 draws the once-per-campaign part weighs ~40 times what it does at 1000;
    and the machinery alone: whole campaigns whose flights are replayed from memory
-   (:func:`machinery_alone`), per draw and against the flights-only cost per draw.
+   (:func:`machinery_alone`), per draw and against the flights-only cost per draw; at
+   ``--draws`` and at ``--alone-draws`` (default 96), and the straight line through the two
+   sizes split into a cost per campaign and a cost per draw, projected to 1000 draws (the
+   replayed flights make the second size cheap: the draws are flown once).
 
 4. **wall time**: the campaign file's first ``--wall-draws`` draws (default 1000: the
    target "1000 paired draws in under 60 s on the 2-core machine", issue 15) through
@@ -330,6 +333,8 @@ def main() -> None:
     ap.add_argument("--config", default=str(ROOT / "configs" / "rotary_ascent.yaml"), help="campaign file")
     ap.add_argument("--draws", type=int, default=24, help="draws flown (count; overrides the file's)")
     ap.add_argument("--repeats", type=int, default=3, help="alternating repetitions (count)")
+    ap.add_argument("--alone-draws", type=int, default=96,
+                    help="a second size for the machinery alone (count; 0: skip)")
     ap.add_argument("--memory", type=int, nargs="+", metavar="DRAWS",
                     help="instead: peak resident memory of a stand-in campaign and its report at these draws")
     ap.add_argument("--report-rows", type=int, nargs="+", metavar="DRAWS",
@@ -408,6 +413,18 @@ def main() -> None:
     print(f"  the machinery alone (the flights replayed from memory): {m_draw * 1e3:.2f} ms per draw "
           f"(min {min(alone) / args.draws * 1e3:.2f}), {100.0 * m_draw / (t_only / args.draws):+.1f} % of "
           "the flights' cost per draw")
+    if args.alone_draws > args.draws:
+        # the machinery alone at a second size, and the straight line through the two: its cost
+        # per campaign (opening the directory, the consolidation's set-up: ~40 ms, which 24
+        # draws share and 1000 hardly feel) apart from its cost per draw
+        big = dataclasses.replace(c, spec=c.spec.model_copy(update={"draws": args.alone_draws}))
+        alone_big = machinery_alone(big, args.repeats)
+        a_small, a_big = statistics.median(alone), statistics.median(alone_big)
+        slope = (a_big - a_small) / (args.alone_draws - args.draws)
+        once = a_small - slope * args.draws
+        print(f"  the machinery alone at {args.alone_draws} draws: {a_big / args.alone_draws * 1e3:.2f} ms per draw; "
+              f"through both sizes {once * 1e3:.0f} ms per campaign + {slope * 1e3:.2f} ms per draw; at 1000 draws "
+              f"{100.0 * (once + 1000 * slope) / (1000 * t_only / args.draws):+.1f} % of the flights' cost")
     st = {k: statistics.median(d[k] for d in stages) for k in stages[0]}
     print("chunk stages (wall s, median): " + ", ".join(f"{k} {v:.3f}" for k, v in st.items()))
     print(f"  of which outside simulate: {100.0 * (st['chunks_s'] - st['flight_s']) / st['flight_s']:.1f} % "
