@@ -267,10 +267,21 @@ def synthesise_store(template: Path, draws: int, out: Path, tmp: Path, rare: boo
                     chunk[c] = chunk[c] & (chunk["run_id"] - first < TEMPLATE_DRAWS)
             hs = {m: t.set_column(0, "run_id", pc.add(t.column("run_id"), first)) for m, t in hist.items()}
             hs = {m: t.filter(pc.less_equal(t.column("run_id"), ids[-1])) for m, t in hs.items()}
-            store.write_chunk(ChunkResult(ids, chunk, hs), int(chunk["rotary"].sum()))
+            store.write_chunk(ChunkResult(ids, _part_table(chunk), hs), int(chunk["rotary"].sum()))
         store.consolidate(campaign)
     finally:
         store.close()
+
+
+def _part_table(frame):
+    """A synthesised chunk's rows as a real chunk's table (``montecarlo.runner.tabulate``):
+    text as arrow's ``string`` (pandas' ``str`` columns convert to ``large_string``), no
+    pandas metadata."""
+    import pyarrow as pa
+
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    types = [pa.string() if pa.types.is_large_string(f.type) else f.type for f in table.schema]
+    return table.cast(pa.schema([pa.field(f.name, t) for f, t in zip(table.schema, types)])).replace_schema_metadata(None)
 
 
 #: The report in a fresh process importing only what ``delta-sim report`` imports; prints its
@@ -334,7 +345,7 @@ def main() -> None:
     ap.add_argument("--draws", type=int, default=24, help="draws flown (count; overrides the file's)")
     ap.add_argument("--repeats", type=int, default=3, help="alternating repetitions (count)")
     ap.add_argument("--alone-draws", type=int, default=96,
-                    help="a second size for the machinery alone (count; 0: skip)")
+                    help="a second size for the machinery alone (count; skipped unless above --draws)")
     ap.add_argument("--memory", type=int, nargs="+", metavar="DRAWS",
                     help="instead: peak resident memory of a stand-in campaign and its report at these draws")
     ap.add_argument("--report-rows", type=int, nargs="+", metavar="DRAWS",

@@ -84,16 +84,17 @@ def _text(v) -> str | None:
 def tabulate(campaign, rows: list[dict]) -> pa.Table:
     """Rows as an Arrow table with the fixed columns in order and their types
     (:data:`montecarlo.columns.ARROW_TYPES`), then ``flight.*`` sorted (float64): the table a
-    chunk's part file stores. A key a row lacks is a missing value (NaN; null in a string
-    column); ``table.to_pandas()`` is the DataFrame.
+    chunk's part file stores. A float or string key a row lacks, and a NaN or None value, is
+    null (NaN again in ``table.to_pandas()``, whose text columns are pandas' string dtype).
 
     Built column by column with numpy, then Arrow, with no pandas DataFrame on the way: the
     DataFrame and pyarrow's conversion of it were ~4.6 ms a chunk of 16 rows and 77 columns
-    against ~0.4 ms (issue 15, the machinery's share). The table is the DataFrame of dicts,
-    value for value and type for type (tests/test_campaign_machinery.py), but for a choice of
-    numbers and words: its numbers read ``str(value)`` whatever else the chunk drew (the
-    DataFrame of dicts read the int 0 as '0.0' in a chunk with floats and no word, so a row
-    depended on its chunk)."""
+    against ~0.4 ms (issue 15, the machinery's share). The table is pyarrow's conversion of
+    the DataFrame of dicts, value for value and type for type (tests/test_campaign_machinery.py),
+    with two exceptions: a string column with no value is ``string``, not arrow's ``null``
+    type; and in a choice of numbers and words the numbers read ``str(value)`` whatever else
+    the chunk drew (the DataFrame of dicts read the int 0 as '0.0' in a chunk with floats and
+    no word, so a row depended on its chunk)."""
     fixed = row_columns(campaign)
     extra = sorted({k for r in rows for k in r} - set(fixed))
     names, arrays = [], []

@@ -40,7 +40,6 @@ refused with :class:`~delta_sim.errors.InputError`; the lock dies with its proce
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import os
@@ -162,13 +161,26 @@ def _try_lock(fd: int) -> bool:
         return False
 
 
-@functools.cache
+#: the revision git gave this process (empty until it gave one)
+_REVISION: list[str] = []
+
+
 def git_revision() -> str:
     """``git rev-parse HEAD`` of the source tree (``+dirty`` if modified), or "unknown".
 
-    Asked once per process: the tree as the first campaign opened, so that an edit or a
-    commit while a campaign runs does not give its ``runs.parquet`` a revision other than
-    its ``provenance.json`` (and the second pair of git processes cost ~5 ms a campaign)."""
+    Asked of git once per process (until it answers): the tree as the first campaign opened,
+    so that an edit or a commit while a campaign runs does not give its ``runs.parquet`` a
+    revision other than its ``provenance.json`` (and the second pair of git processes cost
+    ~5 ms a campaign)."""
+    if _REVISION:
+        return _REVISION[0]
+    rev = _ask_git()
+    if rev != "unknown":
+        _REVISION.append(rev)
+    return rev
+
+
+def _ask_git() -> str:
     here = Path(__file__).resolve().parent
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=10)
@@ -388,6 +400,9 @@ class ResultStore:
 
     def write_chunk(self, result, flagged: int) -> None:
         """Store one completed chunk: its parts first, then the manifest entry."""
+        if not isinstance(result.rows, pa.Table):
+            raise TypeError(f"write_chunk: the chunk's rows must be a pyarrow Table (montecarlo.runner.tabulate), "
+                            f"got {type(result.rows).__name__}")
         name = chunk_name(result.run_ids)
         files = []
         sizes, digests = {}, {}

@@ -4,6 +4,7 @@ share. Each shortcut is checked against the slow path it replaced."""
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
@@ -183,8 +184,8 @@ def test_tabulate_equals_the_dataframe_of_dicts(campaign, monkeypatch):
         got, want = tabulate(campaign, case), _tabulate_by_pandas(campaign, case)
         # the part file's table: pyarrow's conversion of the DataFrame of dicts, column for
         # column and type for type (without the pandas metadata, which the part no longer
-        # stores: reading it back gives the same dtypes, and runs.parquet's metadata is
-        # computed from the first part as before)
+        # stores: reading it back gives the same dtypes, and runs.parquet's metadata comes
+        # from the file's column types, montecarlo.consolidate)
         arrow = pa.Table.from_pandas(want, preserve_index=False).replace_schema_metadata(None)
         if not case:  # no rows: pyarrow gave the string columns its null type; the table keeps string
             assert [f.type for f in got.schema if f.name == "model"] == [pa.string()]
@@ -198,6 +199,43 @@ def test_tabulate_equals_the_dataframe_of_dicts(campaign, monkeypatch):
     assert pd.isna(got.loc[1, "message"]) and pd.isna(got.loc[2, "message"]) and pd.isna(got.loc[4, "status"])
     assert math.isnan(got.loc[0, flight]) and math.isnan(got.loc[3, flight])
     assert got["run_id"].dtype == np.int64 and got["rotary"].dtype == bool
+
+
+def test_a_part_file_is_the_chunks_table_without_pandas_metadata(campaign, tmp_path):
+    """write_chunk stores tabulate's table as it is (no pandas schema metadata: ~half of a
+    part's bytes), refuses anything else in one line, and the store reads it back as the
+    rows; a campaign's runs.parquet still carries pandas' metadata (montecarlo.consolidate)."""
+    import pyarrow.parquet as pq
+
+    from montecarlo.engine import run_campaign
+    from montecarlo.store import ResultStore
+
+    res = run_chunk(campaign, [0, 1], FAKE_BACKEND)
+    store = ResultStore.open(tmp_path / "o", campaign, resume=False)
+    try:
+        with pytest.raises(TypeError, match="pyarrow Table .* got DataFrame"):
+            store.write_chunk(dataclasses.replace(res, rows=res.rows.to_pandas()), 0)
+        assert not (tmp_path / "o" / "parts").exists()  # refused before anything was written
+        store.write_chunk(res, 0)
+    finally:
+        store.close()
+    part = next((tmp_path / "o" / "parts").glob("runs-*.parquet"))
+    stored = pq.read_table(part)
+    assert stored.schema.metadata is None and stored.equals(res.rows)
+    run_campaign(campaign, tmp_path / "c", workers=1, backend=FAKE_BACKEND, progress=False)
+    assert pq.read_schema(tmp_path / "c" / "runs.parquet").pandas_metadata is not None
+
+
+def test_git_is_asked_once_per_process_until_it_answers(monkeypatch):
+    import montecarlo.store as store
+
+    calls = []
+    answers = iter(["unknown", "abc123", "def456"])
+    monkeypatch.setattr(store, "_REVISION", [])
+    monkeypatch.setattr(store, "_ask_git", lambda: calls.append(1) or next(answers))
+    assert store.git_revision() == "unknown"  # no answer (a timeout): asked again next time
+    assert [store.git_revision() for _ in range(3)] == ["abc123"] * 3
+    assert len(calls) == 2
 
 
 def _parquet_bytes(table):
