@@ -30,7 +30,6 @@ from montecarlo.columns import ARROW_TYPES
 ROW_GROUP_ROWS = 20_000
 
 
-
 def _first_run_id(path: Path) -> int:
     t = pq.read_table(path, columns=["run_id"])
     return int(pa.compute.min(t.column("run_id")).as_py()) if t.num_rows else -1
