@@ -50,13 +50,15 @@ def _part_keys(path: Path) -> tuple[int, list[str]]:
     return _first_run_id(path), names
 
 
-def _read_part(path: Path) -> pa.Table:
-    """A part file's table. ``ParquetFile.read`` rather than ``pq.read_table``: the same table
-    (a single file, no partitioning in its path), without the dataset layer that
+def read_part(path: Path, select=None) -> pa.Table:
+    """A part file's table; ``select``: a function of the part's column names giving the
+    columns to read (default all). ``ParquetFile.read`` rather than ``pq.read_table``: the
+    same table (a single file, no partitioning in its path), without the dataset layer that
     ``read_table`` builds for every call: 1.9 against 4.6 ms for a chunk of 16 rows and 77
     columns, ~0.3 ms per draw of a campaign (issue 15, the machinery's share)."""
     with pq.ParquetFile(path) as f:
-        return f.read(use_threads=False)
+        columns = None if select is None else select(f.schema_arrow.names)
+        return f.read(columns=columns, use_threads=False)
 
 
 def _conformed(part: pa.Table, schema: pa.Schema) -> pa.Table:
@@ -113,7 +115,7 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
 
     try:
         for p in parts or [None]:
-            table = _conformed(_read_part(p), schema) if p is not None else schema.empty_table()
+            table = _conformed(read_part(p), schema) if p is not None else schema.empty_table()
             if writer is None:
                 meta = _pandas_metadata(schema)
                 meta.update(metadata)

@@ -7,10 +7,10 @@ import sys
 from dataclasses import dataclass
 
 import pandas as pd
-import pyarrow.parquet as pq
 
 from delta_sim.errors import InputError
 from montecarlo import stopping
+from montecarlo.consolidate import read_part
 from montecarlo.executors import CampaignInterrupted, open_executor
 from montecarlo.runner import flagged_run_ids
 from montecarlo.store import ResultStore
@@ -112,8 +112,7 @@ def _staged(campaign, store, pool, todo, backend, progress):
     tally = stopping.Tally(campaign) if campaign.spec.stop is not None else None
     if tally is not None:  # rows stored before a resume count at the checkpoints (their columns only)
         for f in (f for c in store.manifest["chunks"].values() for f in c["files"] if f.startswith("parts/")):
-            path = store.root / f
-            tally.add(pq.read_table(path, columns=tally.columns(pq.read_schema(path).names)))
+            tally.add(read_part(store.root / f, select=tally.columns))
     for n, ids in stopping.segments(campaign.spec, todo):
         chunks = plan_chunks(ids, campaign.spec.chunk_size)
         for result in pool.run(campaign, chunks, backend) if chunks else ():
