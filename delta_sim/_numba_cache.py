@@ -24,6 +24,8 @@ import hashlib
 import os
 from pathlib import Path
 
+from delta_sim import files
+
 #: Sub-packages whose modules are, or are inlined into, numba-compiled code.
 COMPILED_PACKAGES = ("slosh", "environment", "vehicle", "dynamics", "analysis", "guidance")
 #: Top-level modules of compiled code inlined into the packages' kernels (the RK4 step).
@@ -109,9 +111,7 @@ def _drop_if_stale(src: Path, digest: str, root: str) -> bool:
         for f in where.iterdir():
             if f.suffix in (".nbi", ".nbc") and f.name.split(".", 1)[0] in own:
                 f.unlink(missing_ok=True)
-        tmp = where / f"{STAMP}.{os.getpid()}.tmp"
-        tmp.write_text(digest)
-        os.replace(tmp, stamp)
+        files.write_bytes(stamp, digest.encode())
     except OSError:  # read-only cache directory: leave it as it is
         pass
     return True

@@ -8,8 +8,8 @@ folder (``autopilot/``, ``tank_tables/``), one JSON file per key.
 
 An entry is ``{"format": FORMAT, "key": k, "value": ...}``. JSON writes a float with
 ``repr``, which reads back to the same double, so a stored array comes back bit for bit.
-Writes are atomic (a temporary file in the same folder, flushed and fsync'ed, then
-:func:`os.replace`), so a killed process never leaves a half-written entry under a key and
+Writes are atomic (:func:`delta_sim.files.write_bytes`: a temporary file in the same folder,
+flushed and fsync'ed, then :func:`os.replace`), so a killed process never leaves a half-written entry under a key and
 never removes a good entry before its replacement is complete. An entry that cannot be
 read, is not valid JSON or does not echo its key and format is ignored (the caller
 recomputes and overwrites it): a damaged file is never an error. A store that cannot be
@@ -22,9 +22,10 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Optional
+
+from delta_sim import files
 
 #: the entry format; bump when the stored layout changes
 FORMAT = 1
@@ -62,22 +63,12 @@ def read_entry(path: Optional[Path], k: str):
 def write_entry(path: Path, k: str, value) -> bool:
     """Write ``value`` (JSON-able) as the entry ``k`` to ``path`` atomically (module
     docstring); False when it could not be written (nothing is left behind then)."""
-    tmp = None
     try:
+        data = json.dumps({"format": FORMAT, "key": k, "value": value}, allow_nan=True).encode("utf-8")
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{k[:16]}.", suffix=".tmp", dir=path.parent)
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump({"format": FORMAT, "key": k, "value": value}, f, allow_nan=True)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
+        files.write_bytes(path, data)
         return True
     except (OSError, TypeError, ValueError):  # unwritable, or a value JSON cannot hold
-        if tmp is not None:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
         return False
 
 

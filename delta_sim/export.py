@@ -10,8 +10,9 @@ holds the run: ``delta_sim.vehicle``, ``.source``, ``.slosh_model``, ``.dt_s``, 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
+
+from delta_sim import files
 
 #: the unit convention, stored with every file
 UNITS_NOTE = "SI; the unit is the column-name suffix (_m, _m_s, _rad, _n, _kg, _pa, ...)"
@@ -42,10 +43,8 @@ def write_flight_parquet(res, path) -> None:
         b"delta_sim.status": res.status.encode(), b"delta_sim.message": res.message.encode(),
         b"delta_sim.summary": json.dumps(res.summary).encode(), b"delta_sim.units": UNITS_NOTE.encode(),
     })
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.partial")
-    pq.write_table(table.replace_schema_metadata(meta), tmp)
-    os.replace(tmp, path)
+    with files.replacing(Path(path)) as tmp:
+        pq.write_table(table.replace_schema_metadata(meta), tmp)
 
 
 def read_flight_parquet(path):

@@ -18,12 +18,12 @@ for value and type for type, as concatenating the parts in memory.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from delta_sim import files
 from montecarlo.columns import ARROW_TYPES
 
 #: Rows per row group of runs.parquet (~ 20 MB of float columns at 130 columns).
@@ -93,7 +93,7 @@ def dictionary_columns(schema: pa.Schema) -> list[str]:
 
 def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: dict[bytes, bytes],
                row_group_rows: int = ROW_GROUP_ROWS) -> None:
-    """Stream ``parts`` into ``out`` (atomically: a temporary name, then ``os.replace``).
+    """Stream ``parts`` into ``out`` (atomically: :func:`delta_sim.files.replacing`).
 
     ``fixed``: the fixed columns and their dtypes (``row_columns``); ``metadata``: schema
     metadata added to the file's (provenance, the campaign and vehicle texts).
@@ -104,7 +104,6 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
     names = list(fixed) + extra
     dtypes = {**fixed, **{c: "float64" for c in extra}}
     schema = pa.schema([pa.field(c, ARROW_TYPES[dtypes[c]]) for c in names])
-    tmp = out.with_name(f".{out.name}.tmp")
     writer = None
     buffer: list[pa.Table] = []
 
@@ -113,23 +112,19 @@ def write_runs(parts: list[Path], out: Path, fixed: dict[str, str], metadata: di
             writer.write_table(pa.concat_tables(buffer), row_group_size=sum(t.num_rows for t in buffer) or 1)
             buffer.clear()
 
-    try:
-        for p in parts or [None]:
-            table = _conformed(read_part(p), schema) if p is not None else schema.empty_table()
-            if writer is None:
-                meta = _pandas_metadata(schema)
-                meta.update(metadata)
-                writer = pq.ParquetWriter(tmp, schema.with_metadata(meta),
-                                          use_dictionary=dictionary_columns(schema))
-            buffer.append(table.replace_schema_metadata(writer.schema.metadata))
-            if sum(t.num_rows for t in buffer) >= row_group_rows:
-                flush()
-        flush()
-        writer.close()
-        writer = None
-        os.replace(tmp, out)
-    finally:
-        if writer is not None:
-            writer.close()
-        if tmp.exists():
-            tmp.unlink()
+    with files.replacing(out) as tmp:  # renamed over out once the writer has closed it
+        try:
+            for p in parts or [None]:
+                table = _conformed(read_part(p), schema) if p is not None else schema.empty_table()
+                if writer is None:
+                    meta = _pandas_metadata(schema)
+                    meta.update(metadata)
+                    writer = pq.ParquetWriter(tmp, schema.with_metadata(meta),
+                                              use_dictionary=dictionary_columns(schema))
+                buffer.append(table.replace_schema_metadata(writer.schema.metadata))
+                if sum(t.num_rows for t in buffer) >= row_group_rows:
+                    flush()
+            flush()
+        finally:
+            if writer is not None:
+                writer.close()

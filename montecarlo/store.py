@@ -53,7 +53,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from delta_sim import __version__
+from delta_sim import __version__, files
 from delta_sim.errors import InputError
 from montecarlo.consolidate import dictionary_columns
 
@@ -67,15 +67,6 @@ CAMPAIGN_KEY = b"delta_sim.campaign_yaml"
 VEHICLE_KEY = b"delta_sim.vehicle_yaml"
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
 def atomic_write_table(path: Path, table: pa.Table) -> tuple[int, str]:
     """Write ``table`` to ``path`` (temporary file, fsync, rename); return its size and SHA-256.
 
@@ -84,7 +75,7 @@ def atomic_write_table(path: Path, table: pa.Table) -> tuple[int, str]:
     sink = pa.BufferOutputStream()
     pq.write_table(table, sink, use_dictionary=dictionary_columns(table.schema))
     data = sink.getvalue()
-    atomic_write_bytes(path, data)
+    files.write_bytes(path, data)
     return data.size, hashlib.sha256(data).hexdigest()
 
 
@@ -295,15 +286,15 @@ class ResultStore:
                 self.lock = None
 
     def _write_campaign_files(self, campaign) -> None:
-        atomic_write_bytes(self.root / "campaign.yaml", campaign.text.encode())
-        atomic_write_bytes(self.root / "vehicle.yaml", campaign.vehicle_text.encode())
+        files.write_bytes(self.root / "campaign.yaml", campaign.text.encode())
+        files.write_bytes(self.root / "vehicle.yaml", campaign.vehicle_text.encode())
         prov = dict(provenance(campaign), started_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"))
-        atomic_write_bytes(self.root / "provenance.json", json.dumps(prov, indent=2).encode())
+        files.write_bytes(self.root / "provenance.json", json.dumps(prov, indent=2).encode())
 
     def _save_manifest(self) -> None:
         """Rewrite ``manifest.json`` whole (atomically), then drop the journal it now holds
         (the directory flushed in between: the new name is on disk before the journal goes)."""
-        atomic_write_bytes(self.root / MANIFEST, json.dumps(self.manifest, indent=1).encode())
+        files.write_bytes(self.root / MANIFEST, json.dumps(self.manifest, indent=1).encode())
         journal = self.root / JOURNAL
         if journal.exists():
             _fsync_directory(self.root)

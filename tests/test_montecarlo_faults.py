@@ -158,11 +158,11 @@ def test_a_damaged_journal_line_is_one_error_naming_it(reference, tmp_path):
 
 def test_storing_a_chunk_appends_a_line_and_leaves_manifest_json_alone(tmp_path, monkeypatch):
     # rewriting the whole manifest after every chunk made a campaign quadratic in its chunks
-    import montecarlo.store as store
+    from delta_sim import files
 
     writes = []
-    real = store.atomic_write_bytes
-    monkeypatch.setattr(store, "atomic_write_bytes", lambda path, data: (writes.append(path.name), real(path, data)))
+    real = files.write_bytes
+    monkeypatch.setattr(files, "write_bytes", lambda path, data: (writes.append(path.name), real(path, data)))
     c = make_campaign(tmp_path)
     run_campaign(c, tmp_path / "o", workers=1, backend=FAKE, progress=False)
     assert writes.count("manifest.json") == 2  # opened, and the journal folded in at the end
