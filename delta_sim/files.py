@@ -5,11 +5,11 @@ reader, or a process killed halfway, may only ever see whole.
 normally, renames it over the target (:func:`os.replace`: atomic on POSIX, and on Windows
 within one volume); when the block raises, it removes the temporary and leaves the target as
 it was. So a file is never half-written under its name, and a good file is never removed
-before its replacement is complete (DEVELOPERS.md, "Bad input and faults").
-:func:`write_bytes` also flushes the bytes to disk (``fsync``) before the rename, so that
-after a power loss the name holds the old file or the whole new one.
+before its replacement is complete (DEVELOPERS.md, "Bad input and faults"). The temporary
+is flushed to disk (``fsync``) before the rename, so that after a power loss the name holds
+the old file or the whole new one.
 
-The temporary's name, ``.<name>.<pid>.<8 hex digits>.tmp``, is unique per process and call:
+The temporary's name, ``.<name>.<pid>.<12 hex digits>.tmp``, is unique per process and call:
 two processes writing one target at once (two campaign workers storing the same tank table)
 never write into each other's temporary. It starts with a dot and ends in ``.tmp``, the
 pattern :meth:`montecarlo.store.Store.repair` removes after a killed process. Files get the
@@ -33,13 +33,19 @@ __all__ = ["replacing", "write_bytes"]
 
 @contextmanager
 def replacing(path) -> Iterator[Path]:
-    """``with replacing(path) as tmp:`` write the new file to ``tmp`` (not yet created); on
-    normal exit ``tmp`` is renamed over ``path``, on an exception it is removed and the
-    exception propagates (``path`` untouched). The folder must exist."""
+    """``with replacing(path) as tmp:`` write the new file to ``tmp`` (not yet created) and
+    close it; on normal exit ``tmp`` is flushed to disk and renamed over ``path``, on an
+    exception it is removed and the exception propagates (``path`` untouched). The folder
+    must exist."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(4).hex()}.tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(6).hex()}.tmp")
     try:
         yield tmp
+        fd = os.open(tmp, os.O_RDWR)  # (Windows flushes only a handle open for writing)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -50,11 +56,8 @@ def replacing(path) -> Iterator[Path]:
 
 
 def write_bytes(path, data) -> None:
-    """Replace ``path`` with ``data`` (bytes-like) atomically and durably: written to a
-    temporary beside it, flushed to disk, then renamed over it (:func:`replacing`). Raises
-    OSError when it cannot (no file is then left behind)."""
+    """Replace ``path`` with ``data`` (bytes-like) atomically and durably (:func:`replacing`).
+    Raises OSError when it cannot (no file is then left behind)."""
     with replacing(path) as tmp:
         with open(tmp, "xb") as f:
             f.write(data)
-            f.flush()
-            os.fsync(f.fileno())

@@ -312,10 +312,10 @@ class ResultStore:
         self._journaled += 1
 
     def _listed_files(self) -> set[Path]:
-        files = set()
+        listed = set()
         for c in self.manifest["chunks"].values():
-            files.update(self.root / f for f in c["files"])
-        return files
+            listed.update(self.root / f for f in c["files"])
+        return listed
 
     def _remove_orphans(self) -> None:
         """Delete part files and temporaries the manifest does not list (a killed chunk)."""
@@ -395,13 +395,13 @@ class ResultStore:
             raise TypeError(f"write_chunk: the chunk's rows must be a pyarrow Table (montecarlo.runner.tabulate), "
                             f"got {type(result.rows).__name__}")
         name = chunk_name(result.run_ids)
-        files = []
+        stored = []
         sizes, digests = {}, {}
 
         def put(path: Path, table: pa.Table) -> None:
             rel = str(path.relative_to(self.root))
             sizes[rel], digests[rel] = atomic_write_table(path, table)
-            files.append(rel)
+            stored.append(rel)
 
         for model, table in sorted(result.histories.items()):
             d = self.root / "histories" / f"model={model}"
@@ -412,7 +412,7 @@ class ResultStore:
         put(parts / f"runs-{name}.parquet", result.rows)
         self.manifest["chunks"][name] = {
             "run_ids": sorted(int(r) for r in result.run_ids),
-            "files": files,
+            "files": stored,
             "bytes": sizes,
             "sha256": digests,
             "flagged": int(flagged),

@@ -155,7 +155,7 @@ def test_flight_result_exports(tmp_path):
     assert frame.equals(df)
     assert (meta["slosh_model"], meta["autopilot"], meta["status"]) == ("spring", "file", "ok")
     assert meta["summary"]["final_time_s"] == res.summary["final_time_s"]
-    assert not list(tmp_path.glob(".*partial"))  # written beside, renamed over
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["f.parquet"]  # written beside, renamed over
     fig = res.plot(tmp_path / "f.png")
     assert (tmp_path / "f.png").stat().st_size > 20_000 and len(fig.axes) >= 12
 

@@ -51,6 +51,23 @@ def test_the_temporary_is_a_dot_tmp_file_beside_the_target_unique_per_call(tmp_p
         assert tmp.match(".*.tmp") and tmp.name.startswith(f".manifest.json.{os.getpid()}.")
 
 
+def test_the_temporary_is_flushed_to_disk_before_the_rename(tmp_path, monkeypatch):
+    # what makes runs.parquet and a flight's export durable too (a streaming writer fills them)
+    events = []
+    fsync, replace = os.fsync, os.replace
+    monkeypatch.setattr(os, "fsync", lambda fd: (events.append(("fsync", os.fstat(fd).st_size)), fsync(fd)))
+    monkeypatch.setattr(os, "replace", lambda a, b: (events.append(("replace", Path(b).name)), replace(a, b)))
+    with files.replacing(tmp_path / "runs.parquet") as tmp:
+        with open(tmp, "wb") as f:
+            f.write(b"12345")
+    files.write_bytes(tmp_path / "manifest.json", b"{}")
+    assert events == [("fsync", 5), ("replace", "runs.parquet"), ("fsync", 2), ("replace", "manifest.json")]
+    with pytest.raises(FileNotFoundError):  # a block that wrote nothing replaces nothing
+        with files.replacing(tmp_path / "runs.parquet"):
+            pass
+    assert (tmp_path / "runs.parquet").read_bytes() == b"12345"
+
+
 def test_a_written_file_has_the_default_permissions_not_owner_only(tmp_path):
     old = os.umask(0o022)
     try:
@@ -71,3 +88,18 @@ def test_no_other_module_replaces_a_file_by_its_own_rename():
                 calls[f.relative_to(ROOT).as_posix()] = n
     assert calls == {"delta_sim/files.py": 1, "montecarlo/store.py": 1}
     assert "os.replace(src, dst)" in (ROOT / "montecarlo" / "store.py").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("module", ["files.py", "disk_cache.py"])
+def test_the_stdlib_only_bottom_modules_import_only_the_standard_library(module):
+    # the layer contract (.importlinter) sees only the package's own modules: this checks the rest
+    import ast
+    import sys
+
+    tree = ast.parse((ROOT / "delta_sim" / module).read_text(encoding="utf-8"))
+    names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    names |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level == 0}
+    top = {n.split(".")[0] for n in names}
+    assert top <= set(sys.stdlib_module_names) | {"__future__", "delta_sim"}, top
+    if module == "files.py":
+        assert "delta_sim" not in top

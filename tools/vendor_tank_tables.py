@@ -61,7 +61,7 @@ def main(argv: list[str]) -> int:
         if not disk_cache.write_entry(path, k, tt.table_entry(key, tt.N_ROWS, table)):
             print(f"could not write {path}", file=sys.stderr)
             return 1
-        path.chmod(0o644)  # package data, readable by all (mkstemp makes it 0600)
+        path.chmod(0o644)  # package data, readable by all (whatever the umask)
         print(f"{path.name}: {tt.shape_record(key)} for {', '.join(keys[key])} "
               f"({time.perf_counter() - t0:.1f} s)")
     for old in sorted(tt.VENDORED_DIR.glob("*.json")):
