@@ -11,9 +11,10 @@ the old file or the whole new one.
 
 The temporary's name, ``.<name>.<pid>.<12 hex digits>.tmp``, is unique per process and call:
 two processes writing one target at once (two campaign workers storing the same tank table)
-never write into each other's temporary. It starts with a dot and ends in ``.tmp``, the
-pattern :meth:`montecarlo.store.Store.repair` removes after a killed process. Files get the
-process's default permissions (its umask), not ``tempfile.mkstemp``'s owner-only 0600.
+never write into each other's temporary. It starts with a dot and ends in ``.tmp``: the
+campaign store's repair removes such files after a killed process
+(``ResultStore._remove_orphans``). Files get the process's default permissions (its umask),
+not ``tempfile.mkstemp``'s owner-only 0600.
 
 Used by :mod:`delta_sim.disk_cache` (cache entries), :mod:`delta_sim._numba_cache` (its
 stamp), :mod:`delta_sim.export` (a flight's parquet), :mod:`montecarlo.store` (a campaign's
