@@ -83,7 +83,7 @@ def test_no_other_module_replaces_a_file_by_its_own_rename():
     calls = {}
     for sub in ("delta_sim", "montecarlo"):
         for f in sorted((ROOT / sub).rglob("*.py")):
-            n = len(re.findall(r"\bos\.replace\(", f.read_text(encoding="utf-8")))
+            n = len(re.findall(r"\bos\.(?:replace|rename)\(", f.read_text(encoding="utf-8")))
             if n:
                 calls[f.relative_to(ROOT).as_posix()] = n
     assert calls == {"delta_sim/files.py": 1, "montecarlo/store.py": 1}
