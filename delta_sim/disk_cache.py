@@ -11,10 +11,10 @@ An entry is ``{"format": FORMAT, "key": k, "value": ...}``. JSON writes a float 
 Writes are atomic (:func:`delta_sim.files.write_bytes`: a temporary file in the same
 folder, flushed and fsync'ed, then :func:`os.replace`), so a killed process never leaves a
 half-written entry under a key and never removes a good entry before its replacement is
-complete. An entry that cannot be
-read, is not valid JSON or does not echo its key and format is ignored (the caller
-recomputes and overwrites it): a damaged file is never an error. A store that cannot be
-written (read-only home, a file where a folder should be) is silently skipped.
+complete. An entry that cannot be read, is not valid JSON or does not echo its key and
+format is ignored (the caller recomputes and overwrites it): a damaged file is never an
+error. A store that cannot be written (read-only home, a file where a folder should be) is
+silently skipped.
 
 Standard library only: the bottom layer of the package (.importlinter).
 """

@@ -30,11 +30,6 @@ from montecarlo.columns import ARROW_TYPES
 ROW_GROUP_ROWS = 20_000
 
 
-def _first_run_id(path: Path) -> int:
-    t = pq.read_table(path, columns=["run_id"])
-    return int(pa.compute.min(t.column("run_id")).as_py()) if t.num_rows else -1
-
-
 def _part_keys(path: Path) -> tuple[int, list[str]]:
     """A part's first run id and its column names, from its footer alone where its statistics
     give the id (the writer's default), else by reading the column."""
@@ -47,7 +42,8 @@ def _part_keys(path: Path) -> tuple[int, list[str]]:
     stats = [meta.row_group(g).column(j).statistics for g in range(meta.num_row_groups)]
     if all(st is not None and st.has_min_max for st in stats):
         return int(min(st.min for st in stats)), names
-    return _first_run_id(path), names
+    t = read_part(path, select=lambda _: ["run_id"])
+    return int(pa.compute.min(t.column("run_id")).as_py()), names
 
 
 def read_part(path: Path, select=None) -> pa.Table:
