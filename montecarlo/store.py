@@ -449,22 +449,36 @@ def read_manifest(root: str | os.PathLike, flag: str = "DIR") -> dict:
     """The manifest of a campaign directory: ``manifest.json`` with the chunks of
     ``manifest.journal`` applied (module docstring); InputError naming ``flag`` when either
     is damaged."""
+    journal, manifest = read_manifest_files(root)
+    if isinstance(journal, ValueError):
+        raise InputError(flag, f"{journal}: restore it or start the campaign in a new directory") from None
     p = Path(root) / MANIFEST
-    # the journal first: should the campaign fold it into manifest.json in between, the
-    # manifest.json read next holds its chunks (read the other way round, they would be lost)
-    try:
-        journal = journal_entries(root)
-    except ValueError as exc:
-        raise InputError(flag, f"{exc}: restore it or start the campaign in a new directory") from None
-    try:
-        manifest = json.loads(p.read_text())
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
-        raise InputError(flag, f"{p} is damaged or unreadable ({type(exc).__name__}): "
+    if isinstance(manifest, Exception):
+        raise InputError(flag, f"{p} is damaged or unreadable ({type(manifest).__name__}): "
                                "restore it or start the campaign in a new directory") from None
     if not (isinstance(manifest, dict) and isinstance(manifest.get("chunks"), dict)):
         raise InputError(flag, f"{p} is damaged: not a campaign manifest (no 'chunks' mapping)")
     manifest["chunks"].update(journal)
     return manifest
+
+
+def read_manifest_files(root: str | os.PathLike) -> tuple[dict | ValueError, object]:
+    """``(journal, manifest)``: the chunk entries of ``manifest.journal``, then the content of
+    ``manifest.json``, read in that order. Should the campaign fold the journal into
+    manifest.json in between, the manifest.json read second holds its chunks (read the other
+    way round, they would be lost). Each is what was read or the exception that reading it
+    raised (the journal's ValueError; manifest.json's OSError, ValueError or RecursionError),
+    so that :func:`read_manifest` can refuse damage and the report
+    (:func:`montecarlo.report.load.load_results`) can read around it with one ordering."""
+    try:
+        journal = journal_entries(root)
+    except ValueError as exc:
+        journal = exc
+    try:
+        manifest = json.loads((Path(root) / MANIFEST).read_text())
+    except (OSError, ValueError, RecursionError) as exc:  # UnicodeDecodeError is a ValueError
+        manifest = exc
+    return journal, manifest
 
 
 def journal_entries(root: str | os.PathLike) -> dict:

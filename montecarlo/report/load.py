@@ -48,7 +48,7 @@ import yaml
 
 from delta_sim.errors import InputError, parse_yaml
 from montecarlo.detect import FLAG_DTYPES
-from montecarlo.store import MANIFEST, META_KEY, RUNS, journal_entries
+from montecarlo.store import META_KEY, RUNS, read_manifest_files
 
 #: Per-tank detector fields, stored as ``<tank>.<field>`` (:class:`montecarlo.detect.TankFlags`).
 TANK_FIELDS = tuple(FLAG_DTYPES)
@@ -222,13 +222,13 @@ def load_results(directory: str | Path, *, flag: str = "directory") -> CampaignR
         raise InputError(flag, f"not a directory: {d}")
     d = d.resolve()
 
-    # the chunks stored since manifest.json was last rewritten (a running or killed campaign),
-    # read first: should the campaign fold them into manifest.json in between, it holds them
-    try:
-        journal = journal_entries(d)
-    except ValueError:
+    # the chunks stored since manifest.json was last rewritten (a running or killed campaign):
+    # read_manifest_files reads them first, in the store's order
+    journal, manifest = read_manifest_files(d)
+    if isinstance(journal, ValueError):
         journal = None  # damaged: the parts are listed as with a damaged manifest (every file)
-    manifest = _read_json(d / MANIFEST)
+    if not isinstance(manifest, dict):
+        manifest = None  # missing or damaged
     listing = manifest
     if journal is None:
         listing = None
