@@ -467,15 +467,19 @@ def read_manifest_files(root: str | os.PathLike) -> tuple[dict | ValueError, obj
     ``manifest.json``, read in that order. Should the campaign fold the journal into
     manifest.json in between, the manifest.json read second holds its chunks (read the other
     way round, they would be lost). Each is what was read or the exception that reading it
-    raised (the journal's ValueError; manifest.json's OSError, ValueError or RecursionError),
-    so that :func:`read_manifest` can refuse damage and the report
+    raised (the journal's ValueError; manifest.json's OSError, ValueError or RecursionError;
+    a manifest.json that is neither a file nor a directory is not opened: an OSError), so that :func:`read_manifest` can refuse damage and the report
     (:func:`montecarlo.report.load.load_results`) can read around it with one ordering."""
     try:
         journal = journal_entries(root)
     except ValueError as exc:
         journal = exc
+    p = Path(root) / MANIFEST
     try:
-        manifest = json.loads((Path(root) / MANIFEST).read_text())
+        if p.exists() and not (p.is_file() or p.is_dir()):
+            # a FIFO or a device: reading it would block or never end (a directory fails at once)
+            raise OSError(f"not a regular file: {p}")
+        manifest = json.loads(p.read_text())
     except (OSError, ValueError, RecursionError) as exc:  # UnicodeDecodeError is a ValueError
         manifest = exc
     return journal, manifest

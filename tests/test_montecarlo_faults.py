@@ -7,10 +7,12 @@ result must always equal an uninterrupted campaign's, bit for bit.
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -155,6 +157,35 @@ def test_a_damaged_journal_line_is_one_error_naming_it(reference, tmp_path):
         run_campaign(c, out, workers=1, backend=FAKE, progress=False, resume=True)
     # (the CLI's one line and exit status 2: tests/test_input_handling.py)
 
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this platform")
+def test_a_manifest_that_is_not_a_file_is_not_opened(reference, tmp_path):
+    # a FIFO named manifest.json would block a reader that opened it: the report lists every
+    # part instead (as for a damaged manifest) and the store refuses it, both at once
+    from montecarlo.report.load import load_results
+    _, ref_out, _ = reference
+    out = tmp_path / "o"
+    shutil.copytree(ref_out, out)
+    expected = load_results(out).runs.sort_values(["run_id", "model"]).reset_index(drop=True)
+    (out / "manifest.json").unlink()
+    os.mkfifo(out / "manifest.json")
+    done = {}
+
+    def read_both():  # in a thread: a reader that opened the FIFO would never return
+        try:
+            read_manifest(out)
+        except InputError as exc:
+            done["store"] = str(exc)
+        done["report"] = load_results(out).runs
+
+    reader = threading.Thread(target=read_both, daemon=True)
+    reader.start()
+    reader.join(timeout=60.0)
+    assert not reader.is_alive(), "a reader opened the FIFO and blocked"
+    assert re.search(r"manifest\.json is damaged or unreadable \(OSError\)", done["store"])
+    got = done["report"].sort_values(["run_id", "model"]).reset_index(drop=True)
+    pd.testing.assert_frame_equal(got, expected)
 
 def test_storing_a_chunk_appends_a_line_and_leaves_manifest_json_alone(tmp_path, monkeypatch):
     # rewriting the whole manifest after every chunk made a campaign quadratic in its chunks
