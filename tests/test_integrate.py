@@ -119,7 +119,7 @@ def test_base_excited_tank_is_bit_identical_to_the_hand_written_loop(model):
 @kernel
 def _hand_written_duffing(z, f, e, a, v, dt, n_steps):
     """The Duffing loop as it was written before (scalar stages, ``a + 0.5 * dt * k``),
-    compiled with the package's options (contracted multiply-adds, as the integrator is)."""
+    compiled with the package's options (its multiply-adds fused, as the integrator's are)."""
     for k in range(n_steps):
         t = k * dt
         k1a, k1v = v, f * e * e * math.cos(e * t) - 2.0 * z * v - a + a * a * a / 6.0

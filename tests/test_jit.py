@@ -6,9 +6,11 @@ code may call them: checked here over every source file of the project."""
 
 import ast
 import importlib
+import math
 import pkgutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from numba.core.registry import CPUDispatcher
 
@@ -92,3 +94,100 @@ def test_every_compiled_function_of_the_package_uses_the_package_options():
                     else:
                         assert obj.targetoptions.get(k) == v, f"{mod.name}.{name}: {k} = {obj.targetoptions.get(k)!r}"
     assert len(found) >= 40
+
+
+# ---- fused multiply-adds by the source (delta_sim._jit module docstring) -------------------------
+# module-level kernels: a function defined inside a test would compile as written, unfused
+
+
+@kernel
+def _fma_forms(a, b, c, d):
+    t = 0.0
+    t += a * b
+    u = c
+    u -= a * b
+    return a * b + c, c + a * b, a * b - c, c - a * b, t, u, a * b + c * d
+
+
+@kernel
+def _int_forms(i, j, k):
+    return i * j + k, k - i * j
+
+
+@kernel
+def _vector_loop(a, b, c, d, out):
+    for i in range(a.shape[0]):
+        out[i] = a[i] * b[i] + c[i] * d[i]
+
+
+@kernel
+def _scalar_form(a, b, c, d):
+    return a * b + c * d
+
+
+def _once(a, b, c):
+    """a * b + c rounded once (exact rational arithmetic, one rounding)."""
+    from fractions import Fraction
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+def test_a_written_multiply_add_is_rounded_once_compiled_and_in_python():
+    # 0.1 (the double) times 10 is 1 + 2^-54 exactly: rounded first it is 1.0, and 1.0 - 1.0 = 0
+    a, b, c, d = 0.1, 10.0, -1.0, 3.0
+    assert a * b + c == 0.0 and _once(a, b, c) == 2.0 ** -54
+    expected = (_once(a, b, c), _once(a, b, c), _once(a, b, -c), _once(-a, b, c), _once(a, b, 0.0),
+                _once(-a, b, c), _once(a, b, c * d))
+    assert _fma_forms(a, b, c, d) == expected
+    assert _fma_forms.py_func(a, b, c, d) == expected  # a kernel's Python twin rounds the same
+    assert expected[0] != a * b + c  # the check could fail: unfused, the first form gives 0.0
+
+
+def test_integer_multiply_adds_stay_integers():
+    assert _int_forms(3, 4, 5) == (17, -7)
+    assert _int_forms(2 ** 40, 2 ** 20, 1) == (2 ** 60 + 1, 1 - 2 ** 60)  # exact, no float on the way
+
+
+def test_a_vectorised_loop_rounds_as_the_scalar_code():
+    # which products LLVM fused used to depend on the code around them (contraction); written
+    # in the source, the vector loop and the scalar function give the same bits
+    rng = np.random.default_rng(7)
+    a, b, c, d = (rng.standard_normal(257) for _ in range(4))
+    out = np.empty(257)
+    _vector_loop(a, b, c, d, out)
+    assert np.array_equal(out, [_scalar_form(*v) for v in zip(a, b, c, d)])
+    assert np.array_equal(out, [_once(v[0], v[1], v[2] * v[3]) for v in zip(a, b, c, d)])
+
+
+def test_non_finite_values_keep_their_ieee_meaning():
+    inf, nan = math.inf, math.nan
+    for args in ((inf, 1.0, 1.0), (nan, 1.0, 0.0), (inf, 0.0, 1.0), (1.0, 1.0, -inf)):
+        got = _fma_forms(*args, 1.0)[0]
+        py = _fma_forms.py_func(*args, 1.0)[0]
+        want = args[0] * args[1] + args[2]
+        assert (math.isnan(got) and math.isnan(want)) or got == want
+        assert (math.isnan(py) and math.isnan(want)) or py == want
+
+
+def test_a_translation_is_read_back_from_disk_and_redone_when_its_source_changes(tmp_path, monkeypatch):
+    from delta_sim import _jit
+    target = tmp_path / "cache" / "mod.fused.bin"
+    monkeypatch.setattr(_jit, "_translation_file", lambda filename: target)
+    monkeypatch.setattr(_jit, "_TRANSLATIONS", {})
+    src = "def g(a, b, c):\n    return a * b + c\n"
+    code = _jit._translated(str(tmp_path / "mod.py"), "g", 1, src)
+    assert target.is_file() and not list(target.parent.glob(".*.tmp"))
+    monkeypatch.setattr(_jit, "_TRANSLATIONS", {})  # a new process: only the file
+    calls = []
+    real = _jit._translate
+    monkeypatch.setattr(_jit, "_translate", lambda *a: calls.append(a) or real(*a))
+    again = _jit._translated(str(tmp_path / "mod.py"), "g", 1, src)
+    assert calls == [] and again.co_code == code.co_code  # read back, not translated
+    edited = src.replace("+ c", "- c")
+    assert _jit._translated(str(tmp_path / "mod.py"), "g", 1, edited) is not None and len(calls) == 1
+    ns = {_jit.FMA_NAME: _jit.fused_multiply_add}
+    exec(_jit._translated(str(tmp_path / "mod.py"), "g", 1, edited), ns)
+    assert ns["g"](0.1, 10.0, 1.0) == _once(0.1, 10.0, -1.0)  # the edit is what runs
+    # a damaged file is ignored (translated again), and replaced
+    target.write_bytes(b"\x00garbage")
+    monkeypatch.setattr(_jit, "_TRANSLATIONS", {})
+    assert _jit._translated(str(tmp_path / "mod.py"), "g", 1, src) is not None and len(calls) == 2

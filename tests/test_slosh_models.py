@@ -191,8 +191,8 @@ def test_circular_swirl_loses_energy_only_through_zeta_t():
 def test_spherical_pendulum_outside_its_hemisphere_is_nan_not_clipped():
     """On and outside the hemisphere (r >= L) every spherical kernel answers NaN, the RHS's
     as the model's: on the boundary to the last bit too (slosh.models.sphere_s2 compares
-    before it subtracts: with contracted multiply-adds L^2 - r^2 there is L^2's rounding
-    error, of either sign); just inside it they answer finite values."""
+    before it subtracts: fused, L^2 - r^2 there would be L^2's rounding error, of either
+    sign); just inside it they answer finite values."""
     from delta_sim.dynamics.vehicle_rhs import affine_coefficients, axial_rate
 
     L = G / OMEGA**2

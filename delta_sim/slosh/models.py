@@ -70,9 +70,10 @@ def model_stiffness(model, omega, gbar):
 def sphere_s2(L, r2):
     """``L^2 - r^2`` of the spherical pendulum (the squared height of its pivot above the mass),
     0 where ``r^2 >= L^2`` (on or outside the hemisphere, where the kernels answer NaN). The
-    comparison comes before the subtraction: with contracted multiply-adds (delta_sim._jit)
-    ``L * L - r2`` at r = L to the last bit is L^2's rounding error, of either sign. One
-    expression for every kernel that needs it, so that they agree on the boundary."""
+    comparison comes before the subtraction: written as one expression, ``L * L - r2`` would
+    be one fused multiply-add (delta_sim._jit), and at r = L to the last bit it would be L^2's
+    rounding error, of either sign. One expression for every kernel that needs it, so that
+    they agree on the boundary."""
     L2 = L * L
     if r2 >= L2:
         return 0.0
