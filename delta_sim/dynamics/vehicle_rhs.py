@@ -360,6 +360,147 @@ def solve6_coupled(A, b):
 
 
 @kernel(inline=True)
+def tank_forcing(model, y, z, yd, zd, om, gb, zr, zt, al, a_t, x_s, xcg, wx, wy, wz, cdx, vmass):
+    """A tank's slosh kernels at u = 0 and the forcing of its mass by the body's rotation.
+
+    ``(a0y, a0z, x0a, n11, n12, n21, n22, cy, cz, px, g0x, g0y, g0z)``: the kernels' relative
+    acceleration at u = 0 (:func:`slosh_accel`, :func:`slosh_axial`), their affine coefficients
+    (:func:`affine_coefficients`), the particle's station ``px = x_s + x(delta) - x_cg`` from the
+    rigid c.m. (its lateral ones are y, z) and ``g0 = -w x (w x rho) - 2 w x rho_dot`` (``+ w x
+    cdot`` with the variable-mass terms): the part of ``g_app`` that does not depend on the
+    body's acceleration (module docstring). ``x_s``: the slosh mass's rest station; ``xcg``:
+    the rigid c.m.'s; ``cdx``: the rate of the c.m. along body x (``vmass``: the terms are on).
+    """
+    a0y, a0z = slosh_accel(model, y, z, yd, zd, 0.0, 0.0, om, gb, zr, zt, al, a_t)
+    x_rise, x0a = slosh_axial(model, y, z, yd, zd, 0.0, 0.0, om, gb)
+    n11, n12, n21, n22, cy, cz = affine_coefficients(model, y, z, om, gb)
+    xdot = axial_rate(model, y, z, yd, zd, om, gb)
+    px = x_s + x_rise - xcg
+    py = y
+    pz = z
+    # g0 = -w x (w x rho) - 2 w x rho_dot
+    wpx = wy * pz - wz * py
+    wpy = wz * px - wx * pz
+    wpz = wx * py - wy * px
+    g0x = -(wy * wpz - wz * wpy) - 2.0 * (wy * zd - wz * yd)
+    g0y = -(wz * wpx - wx * wpz) - 2.0 * (wz * xdot - wx * zd)
+    g0z = -(wx * wpy - wy * wpx) - 2.0 * (wx * yd - wy * xdot)
+    if vmass:
+        # + w x cdot: the rigid body's a_b is the rate of V, the velocity of the structure
+        # point at the moving c.m.; that point's own acceleration is a_b - w x cdot
+        g0y += wz * cdx
+        g0z -= wy * cdx
+    return a0y, a0z, x0a, n11, n12, n21, n22, cy, cz, px, g0x, g0y, g0z
+
+
+@kernel(inline=True)
+def tank_coupling_add(A, bv, ms, px, py, pz, g0x, g0y, g0z, a0y, a0z, x0a, n11, n12, n21, n22, cy, cz):
+    """``(A, b)`` of the 6 x 6 system plus one tank's terms (module docstring): ``F_k = m_k (S_k
+    g_app - r0_k)`` with ``g_app = g0 - a_b + rho x wd``, ``S = I - R``, ``K = [rho x]``::
+
+        A11 += m S,  A12 -= m S K,  A21 += m K S,  A22 -= m K S K,  b1 += m f,  b2 += m K f
+
+    with ``f = S g0 - r0``. ``A``: the 33 entries in :func:`solve6_coupled`'s order, ``bv`` the 6;
+    ``ms``: the slosh mass; ``(px, py, pz)``: rho; the rest from :func:`tank_forcing`. Tuples in
+    and out, so that numba inlines it (its inliner refuses a ~60-argument call).
+    """
+    (a00, a01, a02, a03, a04, a05, a11, a12, a13, a14, a15, a21, a22, a23, a24, a25, a31, a32, a33,
+     a34, a35, a40, a41, a42, a43, a44, a45, a50, a51, a52, a53, a54, a55) = A
+    b0, b1, b2, b3, b4, b5 = bv
+    # rho_ddot = r0 + R g_app ; R = [[0, cy n11 + cz n21, cy n12 + cz n22], [0, n11, n12], [0, n21, n22]]
+    r01 = a0y
+    r02 = a0z
+    r00 = x0a + cy * a0y + cz * a0z
+    # S = I - R (row-major)
+    s00 = 1.0
+    s01 = -(cy * n11 + cz * n21)
+    s02 = -(cy * n12 + cz * n22)
+    s11 = 1.0 - n11
+    s12 = -n12
+    s21 = -n21
+    s22 = 1.0 - n22
+    # f = S g0 - r0 ; F_k = m (S (g0 - a_b + K wd) - r0),  K = [rho x]
+    f0 = s00 * g0x + s01 * g0y + s02 * g0z - r00
+    f1 = s11 * g0y + s12 * g0z - r01
+    f2 = s21 * g0y + s22 * g0z - r02
+    # SK = S K with K = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
+    sk00 = s01 * pz - s02 * py
+    sk01 = -s00 * pz + s02 * px
+    sk02 = s00 * py - s01 * px
+    sk10 = s11 * pz - s12 * py
+    sk11 = s12 * px
+    sk12 = -s11 * px
+    sk20 = s21 * pz - s22 * py
+    sk21 = s22 * px
+    sk22 = -s21 * px
+    # KS = K S
+    ks01 = -pz * s11 + py * s21
+    ks02 = -pz * s12 + py * s22
+    ks10 = pz * s00
+    ks11 = pz * s01 - px * s21
+    ks12 = pz * s02 - px * s22
+    ks20 = -py * s00
+    ks21 = -py * s01 + px * s11
+    ks22 = -py * s02 + px * s12
+    # KSK = K (S K)
+    ksk00 = -pz * sk10 + py * sk20
+    ksk01 = -pz * sk11 + py * sk21
+    ksk02 = -pz * sk12 + py * sk22
+    ksk10 = pz * sk00 - px * sk20
+    ksk11 = pz * sk01 - px * sk21
+    ksk12 = pz * sk02 - px * sk22
+    ksk20 = -py * sk00 + px * sk10
+    ksk21 = -py * sk01 + px * sk11
+    ksk22 = -py * sk02 + px * sk12
+    # A11 += m S ; A12 -= m S K ; A21 += m K S ; A22 -= m K S K ; b1 += m f ; b2 += m K f (new
+    # names: numba builds a long tuple only of names defined once)
+    na00 = a00 + ms * s00
+    na01 = a01 + ms * s01
+    na02 = a02 + ms * s02
+    na11 = a11 + ms * s11
+    na12 = a12 + ms * s12
+    na21 = a21 + ms * s21
+    na22 = a22 + ms * s22
+    na03 = a03 - ms * sk00
+    na04 = a04 - ms * sk01
+    na05 = a05 - ms * sk02
+    na13 = a13 - ms * sk10
+    na14 = a14 - ms * sk11
+    na15 = a15 - ms * sk12
+    na23 = a23 - ms * sk20
+    na24 = a24 - ms * sk21
+    na25 = a25 - ms * sk22
+    # (K S)_00 = -pz S_10 + py S_20 = 0: S's first column is e_x
+    na31 = a31 + ms * ks01
+    na32 = a32 + ms * ks02
+    na40 = a40 + ms * ks10
+    na41 = a41 + ms * ks11
+    na42 = a42 + ms * ks12
+    na50 = a50 + ms * ks20
+    na51 = a51 + ms * ks21
+    na52 = a52 + ms * ks22
+    na33 = a33 - ms * ksk00
+    na34 = a34 - ms * ksk01
+    na35 = a35 - ms * ksk02
+    na43 = a43 - ms * ksk10
+    na44 = a44 - ms * ksk11
+    na45 = a45 - ms * ksk12
+    na53 = a53 - ms * ksk20
+    na54 = a54 - ms * ksk21
+    na55 = a55 - ms * ksk22
+    nb0 = b0 + ms * f0
+    nb1 = b1 + ms * f1
+    nb2 = b2 + ms * f2
+    nb3 = b3 + ms * (-pz * f1 + py * f2)
+    nb4 = b4 + ms * (pz * f0 - px * f2)
+    nb5 = b5 + ms * (-py * f0 + px * f1)
+    return ((na00, na01, na02, na03, na04, na05, na11, na12, na13, na14, na15, na21, na22, na23,
+             na24, na25, na31, na32, na33, na34, na35, na40, na41, na42, na43, na44, na45, na50,
+             na51, na52, na53, na54, na55),
+            (nb0, nb1, nb2, nb3, nb4, nb5))
+
+
+@kernel(inline=True)
 def actuator_rates(P, cmd_p, cmd_y, cmd_r, dlp, dly, trl):
     """Rates of the gimbal angles (rad/s) and of the roll torque (N m/s): first-order lags
     toward the held commands ``cmd_p``, ``cmd_y`` (clamped at the gimbal limit; the rate
@@ -688,53 +829,23 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     gs = 1.0
 
     # ---- slosh: affine pieces of every tank, then the coupled 6 x 6 system --------------------
-    # the 6 x 6 system A (a_b, wd) = b, accumulated in scalars: rigid body, then each tank
-    a00 = m_r
-    a01 = 0.0
-    a02 = 0.0
-    a11 = m_r
-    a12 = 0.0
-    a21 = 0.0
-    a22 = m_r
-    a03 = 0.0
-    a04 = 0.0
-    a05 = 0.0
-    a13 = 0.0
-    a14 = 0.0
-    a15 = 0.0
-    a23 = 0.0
-    a24 = 0.0
-    a25 = 0.0
-    a31 = 0.0
-    a32 = 0.0
-    a40 = 0.0
-    a41 = 0.0
-    a42 = 0.0
-    a50 = 0.0
-    a51 = 0.0
-    a52 = 0.0
-    a33 = ixx
-    a34 = 0.0 - pxy
-    a35 = 0.0 - pzx
-    a43 = 0.0 - pxy
-    a44 = iyy
-    a45 = 0.0 - pyz
-    a53 = 0.0 - pzx
-    a54 = 0.0 - pyz
-    a55 = izz
-    b0 = fx
-    b1 = fy
-    b2 = fz
-    b3 = mxe
-    b4 = mye
-    b5 = mze
+    # the 6 x 6 system A (a_b, wd) = b: the rigid body's terms, then each tank's
+    # (tank_coupling_add); A's 33 entries in solve6_coupled's order (a10 = a20 = a30 = 0)
+    o = 0.0
+    nxy = 0.0 - pxy
+    nyz = 0.0 - pyz
+    nzx = 0.0 - pzx
+    a_rigid = (m_r, o, o, o, o, o,
+               m_r, o, o, o, o,
+               o, m_r, o, o, o,
+               o, o, ixx, nxy, nzx,
+               o, o, o, nxy, iyy, nyz,
+               o, o, o, nzx, nyz, izz)
+    A = a_rigid  # (numba builds a long tuple only into a name assigned once)
     if vmass:
-        b0 += fvx
-        b1 += fvy
-        b2 += fvz
-        b3 += mvx
-        b4 += mvy
-        b5 += mvz
+        bv = (fx + fvx, fy + fvy, fz + fvz, mxe + mvx, mye + mvy, mze + mvz)
+    else:
+        bv = (fx, fy, fz, mxe, mye, mze)
     for k in range(nt):
         w0 = W_TANK0 + WT_BLOCK * k
         ms = ws[w0 + WT_MS]
@@ -768,116 +879,15 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         b = TANK0 + TANK_BLOCK * k
         y = s[b + T_Y]
         z = s[b + T_Z]
-        yd = s[b + T_YD]
-        zd = s[b + T_ZD]
-        al = TP[k, TP_ALPHA]
-        a0y, a0z = slosh_accel(model, y, z, yd, zd, 0.0, 0.0, om, gb, zr, zt, al, a_t)
-        x_rise, x0a = slosh_axial(model, y, z, yd, zd, 0.0, 0.0, om, gb)
-        n11, n12, n21, n22, cy, cz = affine_coefficients(model, y, z, om, gb)
+        a0y, a0z, x0a, n11, n12, n21, n22, cy, cz, px, g0x, g0y, g0z = tank_forcing(
+            model, y, z, s[b + T_YD], s[b + T_ZD], om, gb, zr, zt, TP[k, TP_ALPHA], a_t, ws[w0 + WT_XS],
+            xcg, wx, wy, wz, cdx, vmass)
         if not math.isfinite(a0y + a0z + x0a + n11 + cy):
             bad_tank = k + 1
-        xdot = axial_rate(model, y, z, yd, zd, om, gb)
-        px = ws[w0 + WT_XS] + x_rise - xcg
         py = y
         pz = z
-        # g0 = -w x (w x rho) - 2 w x rho_dot
-        wpx = wy * pz - wz * py
-        wpy = wz * px - wx * pz
-        wpz = wx * py - wy * px
-        g0x = -(wy * wpz - wz * wpy) - 2.0 * (wy * zd - wz * yd)
-        g0y = -(wz * wpx - wx * wpz) - 2.0 * (wz * xdot - wx * zd)
-        g0z = -(wx * wpy - wy * wpx) - 2.0 * (wx * yd - wy * xdot)
-        if vmass:
-            # + w x cdot: the rigid body's a_b is the rate of V, the velocity of the structure
-            # point at the moving c.m.; that point's own acceleration is a_b - w x cdot
-            g0y += wz * cdx
-            g0z -= wy * cdx
-        # rho_ddot = r0 + R g_app ; R = [[0, cy n11 + cz n21, cy n12 + cz n22], [0, n11, n12], [0, n21, n22]]
-        r01 = a0y
-        r02 = a0z
-        r00 = x0a + cy * a0y + cz * a0z
-        # S = I - R (row-major)
-        s00 = 1.0
-        s01 = -(cy * n11 + cz * n21)
-        s02 = -(cy * n12 + cz * n22)
-        s11 = 1.0 - n11
-        s12 = -n12
-        s21 = -n21
-        s22 = 1.0 - n22
-        # f = S g0 - r0 ; F_k = m (S (g0 - a_b + K wd) - r0),  K = [rho x]
-        f0 = s00 * g0x + s01 * g0y + s02 * g0z - r00
-        f1 = s11 * g0y + s12 * g0z - r01
-        f2 = s21 * g0y + s22 * g0z - r02
-        # SK = S K with K = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
-        sk00 = s01 * pz - s02 * py
-        sk01 = -s00 * pz + s02 * px
-        sk02 = s00 * py - s01 * px
-        sk10 = s11 * pz - s12 * py
-        sk11 = s12 * px
-        sk12 = -s11 * px
-        sk20 = s21 * pz - s22 * py
-        sk21 = s22 * px
-        sk22 = -s21 * px
-        # KS = K S
-        ks01 = -pz * s11 + py * s21
-        ks02 = -pz * s12 + py * s22
-        ks10 = pz * s00
-        ks11 = pz * s01 - px * s21
-        ks12 = pz * s02 - px * s22
-        ks20 = -py * s00
-        ks21 = -py * s01 + px * s11
-        ks22 = -py * s02 + px * s12
-        # KSK = K (S K)
-        ksk00 = -pz * sk10 + py * sk20
-        ksk01 = -pz * sk11 + py * sk21
-        ksk02 = -pz * sk12 + py * sk22
-        ksk10 = pz * sk00 - px * sk20
-        ksk11 = pz * sk01 - px * sk21
-        ksk12 = pz * sk02 - px * sk22
-        ksk20 = -py * sk00 + px * sk10
-        ksk21 = -py * sk01 + px * sk11
-        ksk22 = -py * sk02 + px * sk12
-        # A11 += m S ; A12 -= m S K ; A21 += m K S ; A22 -= m K S K ; b1 += m f ; b2 += m K f
-        a00 += ms * s00
-        a01 += ms * s01
-        a02 += ms * s02
-        a11 += ms * s11
-        a12 += ms * s12
-        a21 += ms * s21
-        a22 += ms * s22
-        a03 -= ms * sk00
-        a04 -= ms * sk01
-        a05 -= ms * sk02
-        a13 -= ms * sk10
-        a14 -= ms * sk11
-        a15 -= ms * sk12
-        a23 -= ms * sk20
-        a24 -= ms * sk21
-        a25 -= ms * sk22
-        # (K S)_00 = -pz S_10 + py S_20 = 0: S's first column is e_x
-        a31 += ms * ks01
-        a32 += ms * ks02
-        a40 += ms * ks10
-        a41 += ms * ks11
-        a42 += ms * ks12
-        a50 += ms * ks20
-        a51 += ms * ks21
-        a52 += ms * ks22
-        a33 -= ms * ksk00
-        a34 -= ms * ksk01
-        a35 -= ms * ksk02
-        a43 -= ms * ksk10
-        a44 -= ms * ksk11
-        a45 -= ms * ksk12
-        a53 -= ms * ksk20
-        a54 -= ms * ksk21
-        a55 -= ms * ksk22
-        b0 += ms * f0
-        b1 += ms * f1
-        b2 += ms * f2
-        b3 += ms * (-pz * f1 + py * f2)
-        b4 += ms * (pz * f0 - px * f2)
-        b5 += ms * (-py * f0 + px * f1)
+        A, bv = tank_coupling_add(A, bv, ms, px, py, pz, g0x, g0y, g0z, a0y, a0z, x0a, n11, n12, n21, n22,
+                                  cy, cz)
         ws[w0 + WT_RHO] = px
         ws[w0 + WT_RHO + 1] = py
         ws[w0 + WT_RHO + 2] = pz
@@ -893,11 +903,7 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         ws[w0 + WT_C] = cy
         ws[w0 + WT_C + 1] = cz
         ws[w0 + WT_X0] = x0a
-    # a10 = a20 = a30 = 0: not accumulated, not passed (solve6_coupled)
-    abx, aby, abz, wdx, wdy, wdz = solve6_coupled(
-        (a00, a01, a02, a03, a04, a05, a11, a12, a13, a14, a15, a21, a22, a23, a24, a25,
-         a31, a32, a33, a34, a35, a40, a41, a42, a43, a44, a45, a50, a51, a52, a53, a54, a55),
-        (b0, b1, b2, b3, b4, b5))
+    abx, aby, abz, wdx, wdy, wdz = solve6_coupled(A, bv)
 
     # ---- slosh accelerations and tank forces from the solved body accelerations ---------------
     for k in range(nt):
