@@ -18,30 +18,35 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   division: less code to compile and no branch in the hot path. Results are unchanged
   wherever the divisor is non-zero.
 * **Fused multiply-adds, by the source (:func:`fused_source`), not by LLVM.** Every
-  ``a * b + c`` written in a kernel (also ``c + a * b``, ``a * b - c``, ``c - a * b`` and
-  ``t += a * b``; of ``a * b + c * d``, the left product) is compiled as one fused
-  multiply-add, ``fma(a, b, c)``: the product and the sum rounded once (LLVM's ``llvm.fma``;
-  integer operands as written). No other licence is given (``fastmath`` empty: no
-  reassociation, no reciprocals, NaN and inf kept, so the propagator's non-finite checks
-  still see every NaN). The fifth pass had let LLVM contract (``fastmath={"contract"}``), but
-  which products LLVM fuses depends on the code around them: a refactor of the RHS moved a
-  flight's round-off, a batch's vectorised loop fused other pairs than the single flight, and a
-  host without FMA reproduced nothing (docs/vehicle.md section 8, tenth pass).
-  Written in the source, the rounding is a function of the expressions alone: the same bits
-  after any refactor that keeps them, in a vectorised loop as in scalar code, and on every
-  x86-64 host (one without an FMA unit computes ``fma`` in software: the same bits, slowly).
-  Functions that are not module-level (closures, functions defined in a function) compile
-  as written, unfused.
+  ``a * b + c`` written in a kernel (also ``c + a * b``, ``a * b - c``, ``c - a * b``,
+  ``t += a * b`` and ``t -= a * b``; of ``a * b + c * d``, the left product) is compiled as one
+  fused multiply-add when the three are numbers of which one is a float64 (integers are
+  converted to float64 first): the product and the sum rounded once (LLVM's ``llvm.fma``).
+  Integers alone (index arithmetic), float32, arrays and tuples are computed as written, and
+  ``t += a * b`` still updates an array ``t`` in place. No other licence is given
+  (``fastmath`` empty: no reassociation, no reciprocals, NaN and inf kept, so the
+  propagator's non-finite checks still see every NaN). The fifth pass had let LLVM contract
+  (``fastmath={"contract"}``), but which products LLVM fuses depends on the code around them:
+  a refactor of the RHS moved a flight's round-off, a batch's vectorised loop fused other pairs
+  than the single flight, and a host without FMA reproduced nothing (docs/vehicle.md section
+  8, tenth pass). Written in the source, the rounding is a function of the expressions alone:
+  the same bits after any refactor that keeps them, in a vectorised loop as in scalar code,
+  and on every x86-64 host (one without an FMA unit computes ``fma`` in software: the same
+  bits, slowly).
+  A function defined inside another compiles as written; a kernel whose source is not at
+  a module's top level, or cannot be read, compiles as written with a warning.
 
-  How: :func:`kernel` recompiles each module-level kernel from its source lines
-  (:func:`fused_source`) with those expressions turned into calls of
-  :func:`fused_multiply_add`. numba compiles that to the ``llvm.fma`` intrinsic when the three
-  are numbers and one is a float, and to its own operations for integers (index arithmetic)
-  and arrays. In Python (a kernel's ``py_func``, which a few conversions call) it rounds once
-  in exact arithmetic, so the twin gives the compiled kernel's bits. numba calls it rather
-  than inlining it (inlined by numba, its ~500 call sites cost ~5 s of a cold start); LLVM
-  inlines the call. The translations are kept on disk beside numba's cache of each module
-  (:func:`_translated`): made afresh, they are ~60 ms of every start.
+  How: :func:`kernel` recompiles each top-level kernel from its module's source
+  (:func:`fused_source`) with those expressions turned into calls of the five helpers of
+  :data:`FUSED`. numba compiles each to the ``llvm.fma`` intrinsic for fusable numbers (the
+  operands converted to float64, then negated where the form needs it) and to its own
+  operations otherwise. In Python (a kernel's ``py_func``, which a few conversions call) they
+  round once in exact arithmetic, with IEEE's zeros, infinities and NaN, so the twin gives the
+  compiled kernel's bits. numba calls them rather than inlining them (inlined by numba, the
+  ~500 call sites cost ~5 s of a cold start); LLVM inlines the calls. An ``x[i] += a * b``
+  whose index calls a function is left as written (its index would be evaluated twice). The
+  translations are kept on disk beside numba's cache of each module (:func:`_translated`):
+  made afresh, they are ~60 ms of every start.
 * ``no_cfunc_wrapper=True``: no C-ABI entry point. Nothing here takes a kernel's address;
   numba builds one for every function otherwise (~15 ms of compilation each).
 * ``python_entry=False`` (numba's ``no_cpython_wrapper``) for private helpers that only
@@ -65,7 +70,9 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
 
 from __future__ import annotations
 
+import __future__
 import ast
+import copy
 import hashlib
 import importlib.util
 import linecache
@@ -73,9 +80,11 @@ import marshal
 import math
 import sys
 import types as types_
+import warnings
 from fractions import Fraction
 from pathlib import Path
 
+import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic, overload
@@ -89,62 +98,150 @@ drop_stale_caches()
 
 BASE_OPTIONS = {"cache": True, "error_model": "numpy", "no_cfunc_wrapper": True, "fastmath": set()}
 
-#: the name a fused kernel's source calls for ``a * b + c`` (module docstring)
-FMA_NAME = "_delta_sim_fma"
+def _fused_intrinsic(neg_product: bool, neg_addend: bool):
+    """An intrinsic computing ``(+-a) * b + (+-c)`` as one ``llvm.fma.f64``; the operands are
+    converted to float64 first and negated there (exact), so that unsigned integers and
+    booleans keep their values."""
+
+    @intrinsic
+    def fused(typingctx, a, b, c):
+        def codegen(context, builder, sig, args):
+            f64 = ir.DoubleType()
+            x, y, z = (context.cast(builder, v, t, types.float64) for v, t in zip(args, sig.args))
+            if neg_product:
+                x = builder.fneg(x)
+            if neg_addend:
+                z = builder.fneg(z)
+            fn = builder.module.declare_intrinsic("llvm.fma", [f64], ir.FunctionType(f64, [f64, f64, f64]))
+            return builder.call(fn, [x, y, z])
+
+        return types.float64(a, b, c), codegen
+
+    return fused
 
 
-_SCALARS = (types.Integer, types.Boolean)
+def _fusable_types(*ts) -> bool:
+    """Numbers of which one is a float64 and none a narrower float: fused. Anything else
+    (integers alone, float32, arrays, tuples) is computed as written."""
+    numbers = (types.Integer, types.Boolean, types.Float)
+    return (all(isinstance(t, numbers) and (not isinstance(t, types.Float) or t == types.float64) for t in ts)
+            and any(t == types.float64 for t in ts))
 
 
-@intrinsic
-def _fma(typingctx, a, b, c):
-    """One ``llvm.fma.f64`` of three numbers, at least one a float (the others converted to
-    float64 first)."""
-    if not (all(isinstance(t, (types.Float,) + _SCALARS) for t in (a, b, c))
-            and any(isinstance(t, types.Float) for t in (a, b, c))):
-        return None
-
-    def codegen(context, builder, sig, args):
-        f64 = ir.DoubleType()
-        x, y, z = (context.cast(builder, v, t, types.float64) for v, t in zip(args, sig.args))
-        fn = builder.module.declare_intrinsic("llvm.fma", [f64], ir.FunctionType(f64, [f64, f64, f64]))
-        return builder.call(fn, [x, y, z])
-
-    return types.float64(a, b, c), codegen
+def _fusable_values(*vs) -> bool:
+    """:func:`_fusable_types` of Python values."""
+    numbers = (bool, int, float, np.bool_, np.integer, np.float64)
+    return all(isinstance(v, numbers) for v in vs) and any(isinstance(v, float) for v in vs)
 
 
+def _fma_exact(x: float, y: float, z: float) -> float:
+    """``x * y + z`` rounded once, as ``llvm.fma`` gives it: exact rational arithmetic, one
+    rounding to nearest; IEEE's zeros, infinities and NaN."""
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return x * y + z  # an infinite or NaN product: as IEEE arithmetic gives it
+    if not math.isfinite(z):
+        return z  # a finite product added to an infinity or NaN
+    exact = Fraction(x) * Fraction(y) + Fraction(z)
+    if exact == 0:
+        # an exact zero is +0, except the sum of two zeros that are both negative
+        if (x == 0.0 or y == 0.0) and z == 0.0:
+            product_negative = math.copysign(1.0, x) * math.copysign(1.0, y) < 0.0
+            return -0.0 if product_negative and math.copysign(1.0, z) < 0.0 else 0.0
+        return 0.0
+    try:
+        return float(exact)
+    except OverflowError:
+        return math.inf if exact > 0 else -math.inf
+
+
+# The five forms a kernel's source is rewritten to (``_FuseMultiplyAdd``): (name, the
+# expression as written, negate the product, negate the addend, in place).
 def fused_multiply_add(a, b, c):
-    """``a * b + c`` rounded once. In Python (a fused kernel's ``py_func``): exact rational
-    arithmetic, then one rounding to the nearest float, which is what ``llvm.fma`` computes;
-    integers, arrays and anything else as written. Compiled: :func:`_fma` for numbers of which
-    one is a float, numba's own operations otherwise."""
-    if all(isinstance(v, (float, int)) for v in (a, b, c)) and any(isinstance(v, float) for v in (a, b, c)):
-        if math.isfinite(a) and math.isfinite(b) and math.isfinite(c):
-            return float(Fraction(a) * Fraction(b) + Fraction(c))
-        return float(a) * float(b) + float(c)  # inf and NaN as IEEE arithmetic gives them
+    """``a * b + c``, rounded once for numbers of which one is a float64 (module docstring);
+    anything else as written. In Python (a fused kernel's ``py_func``) in exact arithmetic, so
+    that the twin gives the compiled kernel's bits."""
+    return _fma_exact(float(a), float(b), float(c)) if _fusable_values(a, b, c) else a * b + c
+
+
+def fused_multiply_subtract(a, b, c):
+    """``a * b - c``, as :func:`fused_multiply_add`."""
+    return _fma_exact(float(a), float(b), -float(c)) if _fusable_values(a, b, c) else a * b - c
+
+
+def fused_negative_multiply_add(a, b, c):
+    """``c - a * b``, as :func:`fused_multiply_add`."""
+    return _fma_exact(-float(a), float(b), float(c)) if _fusable_values(a, b, c) else c - a * b
+
+
+def fused_add_into(a, b, c):
+    """``c += a * b`` (returns the new c; an array c is updated in place, as ``+=`` does)."""
+    if _fusable_values(a, b, c):
+        return _fma_exact(float(a), float(b), float(c))
+    c += a * b
+    return c
+
+
+def fused_subtract_into(a, b, c):
+    """``c -= a * b``, as :func:`fused_add_into`."""
+    if _fusable_values(a, b, c):
+        return _fma_exact(-float(a), float(b), float(c))
+    c -= a * b
+    return c
+
+
+def _as_written_add(a, b, c):
     return a * b + c
 
 
-@overload(fused_multiply_add)
-def _fused_multiply_add_compiled(a, b, c):
-    numbers = (types.Float, types.Integer, types.Boolean)
-    if all(isinstance(t, numbers) for t in (a, b, c)) and any(isinstance(t, types.Float) for t in (a, b, c)):
-        return lambda a, b, c: _fma(a, b, c)
-    # integers (index arithmetic), arrays and anything else: numba's own operations, as written
-    return lambda a, b, c: a * b + c
+def _as_written_sub(a, b, c):
+    return a * b - c
+
+
+def _as_written_rsub(a, b, c):
+    return c - a * b
+
+
+def _as_written_iadd(a, b, c):
+    c += a * b
+    return c
+
+
+def _as_written_isub(a, b, c):
+    c -= a * b
+    return c
+
+
+def _register(py_func, neg_product: bool, neg_addend: bool, as_written) -> None:
+    fused = _fused_intrinsic(neg_product, neg_addend)
+
+    @overload(py_func)
+    def _compiled(a, b, c):
+        if _fusable_types(a, b, c):
+            return lambda a, b, c: fused(a, b, c)
+        return as_written
+
+    _compiled.__name__ = f"_compiled_{py_func.__name__}"
+
+
+_register(fused_multiply_add, False, False, _as_written_add)
+_register(fused_multiply_subtract, False, True, _as_written_sub)
+_register(fused_negative_multiply_add, True, False, _as_written_rsub)
+_register(fused_add_into, False, False, _as_written_iadd)
+_register(fused_subtract_into, True, False, _as_written_isub)
+
+#: the global names a fused kernel's source calls, and what they are
+FUSED = {"_delta_sim_fma": fused_multiply_add, "_delta_sim_fms": fused_multiply_subtract,
+         "_delta_sim_fnma": fused_negative_multiply_add, "_delta_sim_fma_into": fused_add_into,
+         "_delta_sim_fnma_into": fused_subtract_into}
 
 
 class _FuseMultiplyAdd(ast.NodeTransformer):
-    """``a * b + c`` -> ``FMA_NAME(a, b, c)`` (module docstring), innermost first."""
+    """``a * b + c`` and its forms -> calls of :data:`FUSED` (module docstring), innermost first."""
 
     @staticmethod
-    def _call(a, b, c, at):
-        name = ast.copy_location(ast.Name(FMA_NAME, ast.Load()), at)
-        return ast.copy_location(ast.Call(func=name, args=[a, b, c], keywords=[]), at)
-
-    @staticmethod
-    def _neg(x):
-        return ast.copy_location(ast.UnaryOp(ast.USub(), x), x)
+    def _call(name, a, b, c, at):
+        fn = ast.copy_location(ast.Name(name, ast.Load()), at)
+        return ast.copy_location(ast.Call(func=fn, args=[a, b, c], keywords=[]), at)
 
     @staticmethod
     def _product(node):
@@ -156,83 +253,90 @@ class _FuseMultiplyAdd(ast.NodeTransformer):
             return node
         add = isinstance(node.op, ast.Add)
         if self._product(node.left):  # a * b + c, a * b - c
-            return self._call(node.left.left, node.left.right, node.right if add else self._neg(node.right), node)
+            name = "_delta_sim_fma" if add else "_delta_sim_fms"
+            return self._call(name, node.left.left, node.left.right, node.right, node)
         if self._product(node.right):  # c + a * b, c - a * b
-            a = node.right.left if add else self._neg(node.right.left)
-            return self._call(a, node.right.right, node.left, node)
+            name = "_delta_sim_fma" if add else "_delta_sim_fnma"
+            return self._call(name, node.right.left, node.right.right, node.left, node)
         return node
 
     def visit_AugAssign(self, node):
         self.generic_visit(node)
-        if not (isinstance(node.op, (ast.Add, ast.Sub)) and self._product(node.value)
-                and isinstance(node.target, (ast.Name, ast.Subscript))):
+        if not (isinstance(node.op, (ast.Add, ast.Sub)) and self._product(node.value)):
             return node
+        add = isinstance(node.op, ast.Add)
         t = node.target
-        load = ast.Name(t.id, ast.Load()) if isinstance(t, ast.Name) else ast.Subscript(t.value, t.slice, ast.Load())
-        ast.copy_location(load, t)
-        a = node.value.left if isinstance(node.op, ast.Add) else self._neg(node.value.left)
-        return ast.copy_location(ast.Assign([t], self._call(a, node.value.right, load, node)), node)
+        if isinstance(t, ast.Name):  # t += a * b: in place for an array, as += is
+            load = ast.copy_location(ast.Name(t.id, ast.Load()), t)
+            name = "_delta_sim_fma_into" if add else "_delta_sim_fnma_into"
+        elif isinstance(t, ast.Subscript) and not any(isinstance(n, (ast.Call, ast.NamedExpr, ast.Await))
+                                                      for n in ast.walk(t)):
+            # x[i] += a * b -> x[i] = fma(a, b, x[i]): the index is evaluated twice, so only an
+            # index without calls (no side effect)
+            load = ast.copy_location(ast.Subscript(t.value, t.slice, ast.Load()), t)
+            name = "_delta_sim_fma" if add else "_delta_sim_fnma"
+        else:
+            return node
+        call = self._call(name, node.value.left, node.value.right, load, node)
+        return ast.copy_location(ast.Assign([t], call), node)
 
 
-#: version of the rule: part of each cached code object's key, so that a change of the rule
-#: (this module's transformer) is never served an old translation
-_RULE = "fma-1"
+#: what a translation depends on besides the kernel's file: this module's source (the rule)
+#: and the optimisation level (``python -O`` drops asserts and docstrings)
+_RULE = hashlib.sha1(Path(__file__).read_bytes()).hexdigest() + f"-O{sys.flags.optimize}"
+_FUTURE_FLAGS = __future__.annotations.compiler_flag
 
 
 def fused_source(f):
     """``f`` recompiled from its source with every ``a * b + c`` fused (module docstring): a new
-    function with f's globals, name, defaults and line numbers (numba's cache and error
-    messages point at the file). ``f`` itself when it is not a module-level function or its
-    source cannot be read. The translation (~1 ms a kernel: parse, rewrite, compile) is kept
-    on disk beside numba's cache of the module (:func:`_translated`), so that a warm process
-    pays only for reading it."""
+    function with f's globals, name, defaults, attributes and line numbers (numba's cache and
+    error messages point at the file). ``f`` itself when it is defined inside a function; with
+    a warning when its source cannot be read or is not at a module's top level (it then
+    compiles unfused). The translation is kept on disk beside numba's cache of the module
+    (:func:`_translated`), so that a warm process pays only for reading it."""
     code = f.__code__
     if code.co_freevars or "<locals>" in f.__qualname__:
         return f
+    linecache.checkcache(code.co_filename)
     lines = linecache.getlines(code.co_filename, f.__globals__)
-    first = code.co_firstlineno  # the first decorator's line
-    last = max((p[1] for p in code.co_positions() if p[1] is not None), default=first)
-    if not lines or last > len(lines):
-        return f
-    source = "".join(lines[first - 1:last])
-    new_code = _translated(code.co_filename, f.__qualname__, first, source)
+    new_code = _translated(code.co_filename, "".join(lines), f.__qualname__, code.co_firstlineno,
+                           code.co_flags & _FUTURE_FLAGS) if lines else None
     if new_code is None:
+        warnings.warn(f"kernel {f.__module__}.{f.__qualname__}: no top-level source to read; compiled "
+                      "with its multiply-adds as LLVM leaves them (unfused)", RuntimeWarning, stacklevel=3)
         return f
     g = f.__globals__
-    g.setdefault(FMA_NAME, fused_multiply_add)
+    for name, helper in FUSED.items():
+        g.setdefault(name, helper)
     scope: dict = {}
     exec(new_code, g, scope)  # noqa: S102 (our own source): binds the function in scope
     new = scope[f.__name__]
     new.__qualname__ = f.__qualname__
     new.__defaults__ = f.__defaults__
     new.__kwdefaults__ = f.__kwdefaults__
+    new.__dict__.update(f.__dict__)
     return new
 
 
-def _translate(filename: str, name: str, first: int, source: str):
-    """The module-level code that defines the fused function (None: not a function named so)."""
-    # the function's lines at their own line numbers (no re-numbering walk of the tree)
-    tree = ast.parse("\n" * (first - 1) + source, filename)
-    fn = tree.body[0]
-    if not (isinstance(fn, ast.FunctionDef) and fn.name == name):
-        return None
-    fn.decorator_list = []
-    return compile(_FuseMultiplyAdd().visit(tree), filename, "exec")
-
-
-#: translations read from disk this process: cache file -> {qualname: (key, code)}
+#: this process's translations: cache file -> {qualname: (key, code)}; parsed sources:
+#: filename -> (digest, {first line: FunctionDef})
 _TRANSLATIONS: dict = {}
+_PARSED: dict = {}
 
 
-def _translated(filename: str, qualname: str, first: int, source: str):
-    """:func:`_translate`, through a per-module file of translations beside numba's cache.
+def _translated(filename: str, text: str, qualname: str, first: int, flags: int):
+    """The module-level code that defines the fused function whose definition (its first
+    decorator) starts on line ``first`` of ``filename``, whose source is ``text``; None when
+    there is no top-level function of that name there.
 
-    The key of an entry is a digest of the rule's version, the file's path, the function's first
-    line and its source lines, so an edited or moved function (or rule) is translated again
-    (the code object holds its file's path for numba's cache); a damaged, foreign or
-    unwritable file is ignored (translated in memory). Written by :func:`delta_sim.files.replacing`:
-    a reader sees the old file or the new one, never a part."""
-    key = hashlib.sha1(f"{_RULE}\0{filename}\0{first}\0{source}".encode()).digest()
+    Kept in a per-module file beside numba's cache. An entry's key is a digest of the rule
+    (:data:`_RULE`), the file's path and its whole text, so that an edit of the file, a moved
+    checkout or an edit of the rule translates again (the code object holds its file's path,
+    which numba's cache reads). A damaged, foreign or unwritable file is ignored (translated in
+    memory). Written by :func:`delta_sim.files.replacing`: a reader sees the old file or the new
+    one, never a part of either."""
+    digest = hashlib.sha1(text.encode()).hexdigest()
+    key = hashlib.sha1(f"{_RULE}\0{filename}\0{digest}\0{first}\0{flags}".encode()).digest()
     path = _translation_file(filename)
     entries = _TRANSLATIONS.get(path)
     if entries is None:
@@ -242,13 +346,13 @@ def _translated(filename: str, qualname: str, first: int, source: str):
                 loaded = marshal.loads(path.read_bytes())
                 if isinstance(loaded, dict):
                     entries = loaded
-            except (OSError, ValueError, EOFError, TypeError):
+            except Exception:  # noqa: BLE001 (damaged: marshal may raise anything, MemoryError too)
                 pass
         _TRANSLATIONS[path] = entries
     hit = entries.get(qualname)
     if isinstance(hit, tuple) and len(hit) == 2 and hit[0] == key and isinstance(hit[1], types_.CodeType):
         return hit[1]
-    code = _translate(filename, qualname.rpartition(".")[2], first, source)
+    code = _translate(filename, text, digest, qualname.rpartition(".")[2], first, flags)
     if code is None:
         return None
     entries[qualname] = (key, code)
@@ -260,6 +364,29 @@ def _translated(filename: str, qualname: str, first: int, source: str):
         except OSError:
             pass  # a read-only cache: translated again by the next process
     return code
+
+
+def _translate(filename: str, text: str, digest: str, name: str, first: int, flags: int):
+    """:func:`_translated`'s translation: the file parsed once per process, the function's
+    definition rewritten (:class:`_FuseMultiplyAdd`) and compiled alone."""
+    parsed = _PARSED.get(filename)
+    if parsed is None or parsed[0] != digest:
+        try:
+            tree = ast.parse(text, filename)
+        except SyntaxError:
+            return None
+        defs = {}
+        for node in tree.body:
+            if isinstance(node, ast.FunctionDef):
+                defs[min([node.lineno] + [d.lineno for d in node.decorator_list])] = node
+        parsed = (digest, defs)
+        _PARSED[filename] = parsed
+    fn = parsed[1].get(first)
+    if fn is None or fn.name != name:
+        return None
+    fn = _FuseMultiplyAdd().visit(copy.deepcopy(fn))
+    fn.decorator_list = []
+    return compile(ast.Module([fn], type_ignores=[]), filename, "exec", flags=flags, dont_inherit=True)
 
 
 def _translation_file(filename: str):

@@ -173,21 +173,60 @@ def test_a_translation_is_read_back_from_disk_and_redone_when_its_source_changes
     target = tmp_path / "cache" / "mod.fused.bin"
     monkeypatch.setattr(_jit, "_translation_file", lambda filename: target)
     monkeypatch.setattr(_jit, "_TRANSLATIONS", {})
+    mod = str(tmp_path / "mod.py")
     src = "def g(a, b, c):\n    return a * b + c\n"
-    code = _jit._translated(str(tmp_path / "mod.py"), "g", 1, src)
+    code = _jit._translated(mod, src, "g", 1, 0)
     assert target.is_file() and not list(target.parent.glob(".*.tmp"))
     monkeypatch.setattr(_jit, "_TRANSLATIONS", {})  # a new process: only the file
     calls = []
     real = _jit._translate
     monkeypatch.setattr(_jit, "_translate", lambda *a: calls.append(a) or real(*a))
-    again = _jit._translated(str(tmp_path / "mod.py"), "g", 1, src)
+    again = _jit._translated(mod, src, "g", 1, 0)
     assert calls == [] and again.co_code == code.co_code  # read back, not translated
     edited = src.replace("+ c", "- c")
-    assert _jit._translated(str(tmp_path / "mod.py"), "g", 1, edited) is not None and len(calls) == 1
-    ns = {_jit.FMA_NAME: _jit.fused_multiply_add}
-    exec(_jit._translated(str(tmp_path / "mod.py"), "g", 1, edited), ns)
+    assert _jit._translated(mod, edited, "g", 1, 0) is not None and len(calls) == 1
+    ns = dict(_jit.FUSED)
+    exec(_jit._translated(mod, edited, "g", 1, 0), ns)
     assert ns["g"](0.1, 10.0, 1.0) == _once(0.1, 10.0, -1.0)  # the edit is what runs
     # a damaged file is ignored (translated again), and replaced
     target.write_bytes(b"\x00garbage")
     monkeypatch.setattr(_jit, "_TRANSLATIONS", {})
-    assert _jit._translated(str(tmp_path / "mod.py"), "g", 1, src) is not None and len(calls) == 2
+    assert _jit._translated(mod, src, "g", 1, 0) is not None and len(calls) == 2
+    # a function that is not at the top level is not translated (its kernel compiles unfused)
+    assert _jit._translated(mod, "if True:\n    def g(a, b, c):\n        return a * b + c\n", "g", 2, 0) is None
+
+
+@kernel
+def _in_place(x, a, b):
+    x += a * b
+    return x
+
+
+@kernel
+def _unsigned(i, x, c):
+    return c - i * x, i * x - c
+
+
+@kernel
+def _zero_sign(a, b, c):
+    return a * b + c
+
+
+def test_the_rewrite_keeps_what_the_operators_meant():
+    # an array accumulated with += is updated in place, as += does
+    x = np.zeros(3)
+    out = _in_place(x, np.ones(3), np.full(3, 2.0))
+    assert out is x or np.shares_memory(out, x)
+    assert np.array_equal(x, [2.0, 2.0, 2.0])
+    y = np.zeros(3)
+    _in_place.py_func(y, np.ones(3), np.full(3, 2.0))
+    assert np.array_equal(y, [2.0, 2.0, 2.0])
+    # an unsigned operand is converted before it is negated: c - i x and i x - c as written
+    for i in (np.uint64(1), np.uint8(1)):
+        assert _unsigned(i, 3.0, 10.0) == (7.0, -7.0)
+        assert _unsigned.py_func(i, 3.0, 10.0) == (7.0, -7.0)
+    # IEEE's zeros and overflow, compiled and in Python alike
+    for args in ((-0.0, 1.0, -0.0), (0.0, -1.0, 0.0), (1e308, 10.0, 0.0), (1e308, 10.0, -math.inf),
+                 (2.0 ** 53 + 1, 1.0, -(2.0 ** 53))):
+        got, py = _zero_sign(*args), _zero_sign.py_func(*args)
+        assert (math.isnan(got) and math.isnan(py)) or (got == py and math.copysign(1, got) == math.copysign(1, py)), args

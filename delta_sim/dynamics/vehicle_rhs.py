@@ -452,8 +452,8 @@ def tank_coupling_add(A, bv, ms, px, py, pz, g0x, g0y, g0z, a0y, a0z, x0a, n11, 
     ksk20 = -py * sk00 + px * sk10
     ksk21 = -py * sk01 + px * sk11
     ksk22 = -py * sk02 + px * sk12
-    # A11 += m S ; A12 -= m S K ; A21 += m K S ; A22 -= m K S K ; b1 += m f ; b2 += m K f (new
-    # names: numba builds a long tuple only of names defined once)
+    # A11 += m S ; A12 -= m S K ; A21 += m K S ; A22 -= m K S K ; b1 += m f ; b2 += m K f, into
+    # new names for the tuples returned
     na00 = a00 + ms * s00
     na01 = a01 + ms * s01
     na02 = a02 + ms * s02
