@@ -98,6 +98,7 @@ drop_stale_caches()
 
 BASE_OPTIONS = {"cache": True, "error_model": "numpy", "no_cfunc_wrapper": True, "fastmath": set()}
 
+
 def _fused_intrinsic(neg_product: bool, neg_addend: bool):
     """An intrinsic computing ``(+-a) * b + (+-c)`` as one ``llvm.fma.f64``; the operands are
     converted to float64 first and negated there (exact), so that unsigned integers and
@@ -154,8 +155,8 @@ def _fma_exact(x: float, y: float, z: float) -> float:
         return math.inf if exact > 0 else -math.inf
 
 
-# The five forms a kernel's source is rewritten to (``_FuseMultiplyAdd``): (name, the
-# expression as written, negate the product, negate the addend, in place).
+# The five forms a kernel's source is rewritten to (:class:`_FuseMultiplyAdd`, :data:`FUSED`):
+# the Python twins here, the compiled forms registered by _register below.
 def fused_multiply_add(a, b, c):
     """``a * b + c``, rounded once for numbers of which one is a float64 (module docstring);
     anything else as written. In Python (a fused kernel's ``py_func``) in exact arithmetic, so
@@ -212,6 +213,8 @@ def _as_written_isub(a, b, c):
 
 
 def _register(py_func, neg_product: bool, neg_addend: bool, as_written) -> None:
+    """The compiled form of ``py_func``: the fused intrinsic for fusable numbers, else
+    ``as_written`` (numba's own operations)."""
     fused = _fused_intrinsic(neg_product, neg_addend)
 
     @overload(py_func)
