@@ -155,41 +155,6 @@ def _fma_exact(x: float, y: float, z: float) -> float:
         return math.inf if exact > 0 else -math.inf
 
 
-# The five forms a kernel's source is rewritten to (:class:`_FuseMultiplyAdd`, :data:`FUSED`):
-# the Python twins here, the compiled forms registered by _register below.
-def fused_multiply_add(a, b, c):
-    """``a * b + c``, rounded once for numbers of which one is a float64 (module docstring);
-    anything else as written. In Python (a fused kernel's ``py_func``) in exact arithmetic, so
-    that the twin gives the compiled kernel's bits."""
-    return _fma_exact(float(a), float(b), float(c)) if _fusable_values(a, b, c) else a * b + c
-
-
-def fused_multiply_subtract(a, b, c):
-    """``a * b - c``, as :func:`fused_multiply_add`."""
-    return _fma_exact(float(a), float(b), -float(c)) if _fusable_values(a, b, c) else a * b - c
-
-
-def fused_negative_multiply_add(a, b, c):
-    """``c - a * b``, as :func:`fused_multiply_add`."""
-    return _fma_exact(-float(a), float(b), float(c)) if _fusable_values(a, b, c) else c - a * b
-
-
-def fused_add_into(a, b, c):
-    """``c += a * b`` (returns the new c; an array c is updated in place, as ``+=`` does)."""
-    if _fusable_values(a, b, c):
-        return _fma_exact(float(a), float(b), float(c))
-    c += a * b
-    return c
-
-
-def fused_subtract_into(a, b, c):
-    """``c -= a * b``, as :func:`fused_add_into`."""
-    if _fusable_values(a, b, c):
-        return _fma_exact(-float(a), float(b), float(c))
-    c -= a * b
-    return c
-
-
 def _as_written_add(a, b, c):
     return a * b + c
 
@@ -212,25 +177,42 @@ def _as_written_isub(a, b, c):
     return c
 
 
-def _register(py_func, neg_product: bool, neg_addend: bool, as_written) -> None:
-    """The compiled form of ``py_func``: the fused intrinsic for fusable numbers, else
-    ``as_written`` (numba's own operations)."""
+def _form(name: str, doc: str, neg_product: bool, neg_addend: bool, as_written):
+    """One of the forms a kernel's source is rewritten to (:class:`_FuseMultiplyAdd`):
+    ``(+-a) * b + (+-c)`` rounded once for fusable numbers (:func:`_fusable_types`), else
+    ``as_written`` (numba's own operations; an array updated in place by the ``+=`` forms).
+    The Python twin (a fused kernel's ``py_func``) rounds in exact arithmetic, so that it gives
+    the compiled kernel's bits; the compiled form is the ``llvm.fma`` intrinsic."""
+    sp = -1.0 if neg_product else 1.0
+    sc = -1.0 if neg_addend else 1.0
+
+    def twin(a, b, c):
+        if _fusable_values(a, b, c):
+            return _fma_exact(sp * float(a), float(b), sc * float(c))
+        return as_written(a, b, c)
+
+    twin.__name__ = twin.__qualname__ = name
+    twin.__doc__ = doc
     fused = _fused_intrinsic(neg_product, neg_addend)
 
-    @overload(py_func)
+    @overload(twin)
     def _compiled(a, b, c):
         if _fusable_types(a, b, c):
             return lambda a, b, c: fused(a, b, c)
         return as_written
 
-    _compiled.__name__ = f"_compiled_{py_func.__name__}"
+    return twin
 
 
-_register(fused_multiply_add, False, False, _as_written_add)
-_register(fused_multiply_subtract, False, True, _as_written_sub)
-_register(fused_negative_multiply_add, True, False, _as_written_rsub)
-_register(fused_add_into, False, False, _as_written_iadd)
-_register(fused_subtract_into, True, False, _as_written_isub)
+fused_multiply_add = _form("fused_multiply_add", "``a * b + c`` (:func:`_form`).", False, False, _as_written_add)
+fused_multiply_subtract = _form("fused_multiply_subtract", "``a * b - c`` (:func:`_form`).", False, True,
+                                _as_written_sub)
+fused_negative_multiply_add = _form("fused_negative_multiply_add", "``c - a * b`` (:func:`_form`).", True, False,
+                                    _as_written_rsub)
+fused_add_into = _form("fused_add_into", "``c += a * b``, returning c (:func:`_form`).", False, False,
+                       _as_written_iadd)
+fused_subtract_into = _form("fused_subtract_into", "``c -= a * b``, returning c (:func:`_form`).", True, False,
+                            _as_written_isub)
 
 #: the global names a fused kernel's source calls, and what they are
 FUSED = {"_delta_sim_fma": fused_multiply_add, "_delta_sim_fms": fused_multiply_subtract,
@@ -300,10 +282,9 @@ def fused_source(f):
     code = f.__code__
     if code.co_freevars or "<locals>" in f.__qualname__:
         return f
-    linecache.checkcache(code.co_filename)
-    lines = linecache.getlines(code.co_filename, f.__globals__)
-    new_code = _translated(code.co_filename, "".join(lines), f.__qualname__, code.co_firstlineno,
-                           code.co_flags & _FUTURE_FLAGS) if lines else None
+    text = _source_text(code.co_filename, f.__globals__)
+    new_code = _translated(code.co_filename, text, f.__qualname__, code.co_firstlineno,
+                           code.co_flags & _FUTURE_FLAGS) if text else None
     if new_code is None:
         warnings.warn(f"kernel {f.__module__}.{f.__qualname__}: no top-level source to read; compiled "
                       "with its multiply-adds as LLVM leaves them (unfused)", RuntimeWarning, stacklevel=3)
@@ -321,10 +302,32 @@ def fused_source(f):
     return new
 
 
-#: this process's translations: cache file -> {qualname: (key, code)}; parsed sources:
-#: filename -> (digest, {first line: FunctionDef})
+#: this process's translations: filename -> (cache file, {qualname: (key, code)}); sources:
+#: filename -> (linecache's lines, their text, its digest); parsed sources: filename ->
+#: (digest, {first line: FunctionDef})
 _TRANSLATIONS: dict = {}
+_SOURCES: dict = {}
 _PARSED: dict = {}
+
+
+def _source_text(filename: str, module_globals) -> str:
+    """The current text of a kernel's file ('' when unreadable), joined once per version of
+    the file: a module's kernels share it (linecache re-reads a file whose size or time
+    changed, and hands out the same list of lines until then)."""
+    linecache.checkcache(filename)
+    lines = linecache.getlines(filename, module_globals)
+    known = _SOURCES.get(filename)
+    if known is None or known[0] is not lines:
+        text = "".join(lines)
+        known = (lines, text, hashlib.sha1(text.encode()).hexdigest())
+        _SOURCES[filename] = known
+    return known[1]
+
+
+def _digest(filename: str, text: str) -> str:
+    """sha1 of ``text``, the one :func:`_source_text` took when it is that text."""
+    known = _SOURCES.get(filename)
+    return known[2] if known is not None and known[1] is text else hashlib.sha1(text.encode()).hexdigest()
 
 
 def _translated(filename: str, text: str, qualname: str, first: int, flags: int):
@@ -338,12 +341,11 @@ def _translated(filename: str, text: str, qualname: str, first: int, flags: int)
     which numba's cache reads). A damaged, foreign or unwritable file is ignored (translated in
     memory). Written by :func:`delta_sim.files.replacing`: a reader sees the old file or the new
     one, never a part of either."""
-    digest = hashlib.sha1(text.encode()).hexdigest()
+    digest = _digest(filename, text)
     key = hashlib.sha1(f"{_RULE}\0{filename}\0{digest}\0{first}\0{flags}".encode()).digest()
-    path = _translation_file(filename)
-    entries = _TRANSLATIONS.get(path)
-    if entries is None:
-        entries = {}
+    known = _TRANSLATIONS.get(filename)
+    if known is None:
+        path, entries = _translation_file(filename), {}
         if path is not None:
             try:
                 loaded = marshal.loads(path.read_bytes())
@@ -351,7 +353,8 @@ def _translated(filename: str, text: str, qualname: str, first: int, flags: int)
                     entries = loaded
             except Exception:  # noqa: BLE001 (damaged: marshal may raise anything, MemoryError too)
                 pass
-        _TRANSLATIONS[path] = entries
+        known = _TRANSLATIONS[filename] = (path, entries)
+    path, entries = known
     hit = entries.get(qualname)
     if isinstance(hit, tuple) and len(hit) == 2 and hit[0] == key and isinstance(hit[1], types_.CodeType):
         return hit[1]
