@@ -184,6 +184,7 @@ from delta_sim.vehicle import load_vehicle
 v = load_vehicle({vehicle!r})
 flights, batch = int(sys.argv[1]), int(sys.argv[2])
 p = prepare([v], "bauer", 150.0, 0.005, 20.0); run_prepared(p)  # load the kernels, warm up
+p = prepare([v] * 2, "bauer", 1.0, 0.005, 20.0); run_prepared(p)  # and the lock-step batch's
 for _ in range(flights):
     p = prepare([v] * batch, "bauer", 150.0, 0.005, 20.0); run_prepared(p)
 """

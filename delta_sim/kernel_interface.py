@@ -571,10 +571,7 @@ def diag_size(n_tanks: int) -> int:
 # RHS workspace (ws rows): per-tank values the RK4 stage reuses, then the rigid-body memo
 # =============================================================================================
 TANK_WORK = Record("RHS workspace, one block per tank", [
-    Field("ms", "kg", "slosh mass"), Field("rho", "m", "slosh mass from the rigid c.m., body axes", 3),
-    Field("g0", "m/s^2", "-w x (w x rho) - 2 w x rho_dot", 3), Field("a0", "m/s^2", "slosh acceleration at u = 0", 2),
-    Field("n", "1", "affine response N11, N12, N21, N22", 4), Field("c", "1", "axial coupling c_y, c_z", 2),
-    Field("x0", "m/s^2", "axial acceleration at u = 0"), Field("omega", "rad/s", "slosh frequency"),
+    Field("ms", "kg", "slosh mass"), Field("omega", "rad/s", "slosh frequency"),
     Field("gbar", "m/s^2", "model gbar"), Field("zr", "1", "radial damping"), Field("zt", "1", "tangential damping"),
     Field("h", "m", "fill height"), Field("xs", "m", "slosh station"), Field("m0", "kg", "fixed mass"),
     Field("x0pos", "m", "fixed-mass station"), Field("i0", "kg m^2", "fixed mass's own pitch inertia"),
@@ -594,12 +591,6 @@ TANK_WORK = Record("RHS workspace, one block per tank", [
 ])
 W_TANK0 = 0
 WT_MS = TANK_WORK.at("ms")
-WT_RHO = TANK_WORK.at("rho")
-WT_G0 = TANK_WORK.at("g0")
-WT_A0 = TANK_WORK.at("a0")
-WT_N = TANK_WORK.at("n")
-WT_C = TANK_WORK.at("c")
-WT_X0 = TANK_WORK.at("x0")
 WT_OMEGA = TANK_WORK.at("omega")
 WT_GBAR = TANK_WORK.at("gbar")
 WT_ZR = TANK_WORK.at("zr")
@@ -657,8 +648,105 @@ WM_WIND_SEG = MEMO.at("wind_seg")
 WM_BLOCK = MEMO.size
 
 
+# =============================================================================================
+# The coupled core's exchange (delta_sim.dynamics.vehicle_rhs.coupling_core): one column per
+# batch member ("lane"), entry ``f`` of lane ``m`` at ``Z[f * stride + m]`` (COUPLING), tank k's
+# at ``ZT[(k * CT_BLOCK + f) * stride + m]`` (TANK_COUPLING)
+# =============================================================================================
+#: lanes of a batch whose coupled cores run side by side (the column stride of the block's
+#: exchange ``Z``): a compile-time distance between the rows, so that LLVM vectorises the loops
+#: over the lanes (benchmarks/probe_soa.py; docs/vehicle.md section 8, eleventh pass)
+LANES = 16
+COUPLING = Record("the coupled core's exchange: the rigid body's part", [
+    # in: the rigid body (rhs_head)
+    Field("mr", "kg", "rigid mass"), Field("ixx", "kg m^2", "rigid roll inertia"),
+    Field("iyy", "kg m^2", "rigid pitch inertia"), Field("izz", "kg m^2", "rigid yaw inertia"),
+    Field("nxy", "kg m^2", "-I_xy"), Field("nyz", "kg m^2", "-I_yz"), Field("nzx", "kg m^2", "-I_zx"),
+    Field("b", "N, N m", "the rigid body's force and moment: the 6 x 6 system's right-hand side", 6),
+    Field("xcg", "m", "rigid c.m. station"), Field("w", "rad/s", "body rates", 3),
+    Field("cdx", "m/s", "cdot (0 without the variable-mass terms)"),
+    Field("vmass", "flag", "the variable-mass terms are on"),
+    # in: for rhs_tail only
+    Field("dcm", "1", "body -> ECI rotation, row-major", 9), Field("g", "m/s^2", "gravity, ECI", 3),
+    Field("mdot", "kg/s", "propellant flow"),
+    # the 6 x 6 system, summed over the tanks, and its solution
+    Field("a", "kg, kg m, kg m^2", "the 33 entries of the coupled mass matrix (solve6_coupled's order)", 33),
+    Field("bsum", "N, N m", "its right-hand side", 6),
+    Field("ab", "m/s^2", "the rigid body's specific-force acceleration, body axes", 3),
+    Field("wd", "rad/s^2", "its angular acceleration, body axes", 3),
+    Field("bad", "count", "1 + the last tank whose kernels gave a non-finite value, 0 if none"),
+])
+CP_MR = COUPLING.at("mr")
+CP_IXX = COUPLING.at("ixx")
+CP_IYY = COUPLING.at("iyy")
+CP_IZZ = COUPLING.at("izz")
+CP_NXY = COUPLING.at("nxy")
+CP_NYZ = COUPLING.at("nyz")
+CP_NZX = COUPLING.at("nzx")
+CP_B = COUPLING.at("b")
+CP_XCG = COUPLING.at("xcg")
+CP_W = COUPLING.at("w")
+CP_CDX = COUPLING.at("cdx")
+CP_VMASS = COUPLING.at("vmass")
+CP_DCM = COUPLING.at("dcm")
+CP_G = COUPLING.at("g")
+CP_MDOT = COUPLING.at("mdot")
+CP_A = COUPLING.at("a")
+CP_BSUM = COUPLING.at("bsum")
+CP_AB = COUPLING.at("ab")
+CP_WD = COUPLING.at("wd")
+CP_BAD = COUPLING.at("bad")
+CP_SIZE = COUPLING.size
+TANK_COUPLING = Record("the coupled core's exchange: one block per tank (an array of its own)", [
+    # in (rhs_head)
+    Field("ms", "kg", "slosh mass"), Field("y", "m", "slosh displacement, body y"),
+    Field("z", "m", "slosh displacement, body z"), Field("yd", "m/s", "its rate, body y"),
+    Field("zd", "m/s", "its rate, body z"), Field("omega", "rad/s", "slosh frequency"),
+    Field("gbar", "m/s^2", "model gbar"), Field("zr", "1", "radial damping"), Field("zt", "1", "tangential damping"),
+    Field("alpha", "1", "Bauer alpha"), Field("radius", "m", "the radius the Bauer model sees"),
+    Field("xs", "m", "slosh station"),
+    # the tank's affine pieces (tank_forcing), kept for the solved accelerations
+    Field("rho", "m", "slosh mass from the rigid c.m., body axes", 3),
+    Field("g0", "m/s^2", "-w x (w x rho) - 2 w x rho_dot", 3), Field("a0", "m/s^2", "slosh acceleration at u = 0", 2),
+    Field("n", "1", "affine response N11, N12, N21, N22", 4), Field("c", "1", "axial coupling c_y, c_z", 2),
+    Field("x0", "m/s^2", "axial acceleration at u = 0"),
+    # out (rhs_tail)
+    Field("acc", "m/s^2", "slosh accelerations y_ddot, z_ddot, x_ddot", 3),
+    Field("gapp", "m/s^2", "g_app, body axes", 3),
+])
+CT_MS = TANK_COUPLING.at("ms")
+CT_Y = TANK_COUPLING.at("y")
+CT_Z = TANK_COUPLING.at("z")
+CT_YD = TANK_COUPLING.at("yd")
+CT_ZD = TANK_COUPLING.at("zd")
+CT_OMEGA = TANK_COUPLING.at("omega")
+CT_GBAR = TANK_COUPLING.at("gbar")
+CT_ZR = TANK_COUPLING.at("zr")
+CT_ZT = TANK_COUPLING.at("zt")
+CT_ALPHA = TANK_COUPLING.at("alpha")
+CT_RADIUS = TANK_COUPLING.at("radius")
+CT_XS = TANK_COUPLING.at("xs")
+CT_RHO = TANK_COUPLING.at("rho")
+CT_G0 = TANK_COUPLING.at("g0")
+CT_A0 = TANK_COUPLING.at("a0")
+CT_N = TANK_COUPLING.at("n")
+CT_C = TANK_COUPLING.at("c")
+CT_X0 = TANK_COUPLING.at("x0")
+CT_ACC = TANK_COUPLING.at("acc")
+CT_GAPP = TANK_COUPLING.at("gapp")
+CT_BLOCK = TANK_COUPLING.size
+
+
+def coupling_size(n_tanks: int) -> int:
+    """Entries of one lane's column of the coupled core's exchange (COUPLING and the tanks')."""
+    return CP_SIZE + CT_BLOCK * n_tanks
+
+
 def ws_size(n_tanks: int) -> int:
-    return W_TANK0 + WT_BLOCK * n_tanks + WM_BLOCK
+    """Length of one vehicle's RHS workspace: the tank blocks, the memo, then the one-lane
+    exchange of the coupled core that :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs` uses
+    (stride 1)."""
+    return W_TANK0 + WT_BLOCK * n_tanks + WM_BLOCK + coupling_size(n_tanks)
 
 
 # =============================================================================================
@@ -768,6 +856,15 @@ PROPAGATE_SIGNATURE = (
     Arg("ws", "f8", 2, "(N, ws_size) RHS workspace"),
     Arg("diag", "f8", 2, "(N, diag_size) diagnostics scratch"),
     Arg("rk", "f8", 2, "(6, n_states) RK4 scratch"),
+)
+
+#: :func:`delta_sim.dynamics.propagate.propagate_batch`: propagate's, then the lock-step scratch
+PROPAGATE_BATCH_SIGNATURE = PROPAGATE_SIGNATURE + (
+    Arg("lanes", "f8", 2, "(7, LANES * n_states) the block's states, previous states and RK4 stages"),
+    Arg("Z", "f8", 1, "(LANES * CP_SIZE) the coupled core's exchange: the rigid body's"),
+    Arg("ZT", "f8", 1, "(LANES * CT_BLOCK * tanks) the tanks'"),
+    Arg("stops", "i8", 1, "(N,) the step each vehicle stops at in this call"),
+    Arg("idx", "i8", 1, "(LANES,) the block's vehicles"),
 )
 
 FLIGHT_COMPUTER_SIGNATURE = (

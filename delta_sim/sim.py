@@ -29,7 +29,7 @@ from delta_sim.dynamics import vehicle_rhs as _rhs
 from delta_sim.errors import InputError
 from delta_sim.kernel_interface import (
     D_T_CUT, D_X0, DG_CLAT, DG_SLAT, P_AP_NX, P_ATT_ERR_MAX, P_EARTH_RATE, TP_RADIUS, StateLayout,
-    channel_columns, diag_size, record_size, ws_size,
+    CP_SIZE, CT_BLOCK, LANES, channel_columns, diag_size, record_size, ws_size,
 )
 from delta_sim.slosh import registry as _slosh_registry
 from delta_sim.vehicle import Vehicle
@@ -87,7 +87,7 @@ def compile_flight(on_cold: Optional[Callable[[], None]] = None) -> bool:
     load them; True when the cache was cold. For a caller about to start worker processes
     that share the cache (a campaign's process pool): they then load the kernels instead of
     each compiling them. ``on_cold()`` is called first when the cache is cold (to say so)."""
-    if on_cold is not None and _precompile.cold():
+    if on_cold is not None and _precompile.cold(batch=True):
         on_cold()
     return _precompile.compile_flight()
 
@@ -133,16 +133,30 @@ class Prepared:
     ws: np.ndarray
     diag: np.ndarray
     rk: Optional[np.ndarray] = None  #: (6, n_states) RK4 scratch, allocated on the first run
+    #: the lock-step scratch of a batch (propagate_batch's last four arguments), likewise
+    lanes: Optional[tuple] = None
 
     def run(self, n_chunk: int) -> None:
+        """Advance every running vehicle by up to ``n_chunk`` steps: one vehicle with
+        :func:`~delta_sim.dynamics.propagate.propagate`, a batch in lock-step with
+        :func:`~delta_sim.dynamics.propagate.propagate_batch` (the same results bit for bit)."""
         b = self.batch
+        n, ns = self.X.shape
         if self.rk is None:
-            self.rk = np.empty((6, self.X.shape[1]))
+            self.rk = np.empty((6, ns))
+            if n > 1:
+                self.lanes = (np.zeros((7, LANES * ns)), np.zeros(LANES * CP_SIZE),
+                              np.zeros(LANES * CT_BLOCK * b.TP.shape[1]), np.zeros(n, np.int64),
+                              np.zeros(LANES, np.int64))
             _precompile.ensure()  # a cold cache: compile on both cores (first run only)
-        _prop.propagate(self.model, self.X, self.DISC, self.status, self.fail_code, self.fail_t,
-                        self.n_done, self.n_total, self.h_last, b.P, b.TP, b.TT, b.aero, b.thr, b.wind,
-                        b.pitch, b.man, b.ap_t, b.ap_m, self.dt, self.ap_every, self.rec_every,
-                        int(n_chunk), self.rec, self.n_rec, self.ws, self.diag, self.rk)
+        args = (self.model, self.X, self.DISC, self.status, self.fail_code, self.fail_t,
+                self.n_done, self.n_total, self.h_last, b.P, b.TP, b.TT, b.aero, b.thr, b.wind,
+                b.pitch, b.man, b.ap_t, b.ap_m, self.dt, self.ap_every, self.rec_every,
+                int(n_chunk), self.rec, self.n_rec, self.ws, self.diag, self.rk)
+        if self.lanes is None:
+            _prop.propagate(*args)
+        else:
+            _prop.propagate_batch(*args, *self.lanes)
 
 
 #: Most RK4 steps one flight may take, and the measured cost of a step of the representative

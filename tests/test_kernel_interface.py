@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: (record, constant prefix) pairs: constant PREFIX + FIELD.upper() == record.at(field)
 PREFIXED = [(ki.VEHICLE, "P_"), (ki.TANK, "TP_"), (ki.DIAG, "DG_"), (ki.TANK_DIAG, "DT_"),
             (ki.TANK_WORK, "WT_"), (ki.MEMO, "WM_"), (ki.TANK_STATE, "T_"), (ki.AERO_TABLE, "A_"),
-            (ki.SHAPE_TABLE, "ST_")]
+            (ki.SHAPE_TABLE, "ST_"), (ki.COUPLING, "CP_"), (ki.TANK_COUPLING, "CT_")]
 
 
 def test_every_field_has_its_constant_and_every_constant_its_field():
@@ -42,7 +42,8 @@ def test_layout_sizes_follow_the_records():
     assert ki.NP == ki.VEHICLE.size and ki.NTP == ki.TANK.size
     assert ki.n_states(2) == ki.STATE.size + 2 * ki.TANK_STATE.size
     assert ki.diag_size(2) == ki.DIAG.size + 2 * ki.TANK_DIAG.size
-    assert ki.ws_size(2) == 2 * ki.TANK_WORK.size + ki.MEMO.size
+    assert ki.ws_size(2) == 2 * ki.TANK_WORK.size + ki.MEMO.size + ki.COUPLING.size + 2 * ki.TANK_COUPLING.size
+    assert ki.coupling_size(2) == ki.CP_SIZE + 2 * ki.CT_BLOCK == ki.COUPLING.size + 2 * ki.TANK_COUPLING.size
     # the recorded flight-computer fields: the leading ones with a channel (commands, errors)
     assert ki.DISC_RECORDED == sum(1 for f in ki.DISC.fields if f.channel) == 6
     assert ki.record_size(2) == 1 + ki.n_states(2) + ki.diag_size(2) + ki.DISC_RECORDED
@@ -73,11 +74,13 @@ def test_compiled_kernels_take_the_declared_arguments():
     from delta_sim.dynamics import precompile, propagate, vehicle_rhs
 
     for fn, sig in ((vehicle_rhs.vehicle_rhs, ki.RHS_SIGNATURE), (propagate.propagate, ki.PROPAGATE_SIGNATURE),
+                    (propagate.propagate_batch, ki.PROPAGATE_BATCH_SIGNATURE),
                     (propagate.flight_computer, ki.FLIGHT_COMPUTER_SIGNATURE),
                     (propagate._record, ki.RECORD_SIGNATURE)):
         params = list(inspect.signature(fn.py_func).parameters)
         assert params == [a.name for a in sig], fn.__name__
     assert len(precompile.PROPAGATE_ARGS) == len(ki.PROPAGATE_SIGNATURE)
+    assert len(precompile.PROPAGATE_BATCH_ARGS) == len(ki.PROPAGATE_BATCH_SIGNATURE)
     assert str(precompile.RHS_ARGS[2]) == "array(float64, 1d, C)"
 
 

@@ -38,7 +38,7 @@ from delta_sim.dynamics import propagate as _prop
 from delta_sim.dynamics import vehicle_rhs as _rhs
 
 from delta_sim.kernel_interface import (
-    FLIGHT_COMPUTER_SIGNATURE, PROPAGATE_SIGNATURE, RECORD_SIGNATURE, RHS_SIGNATURE,
+    FLIGHT_COMPUTER_SIGNATURE, PROPAGATE_BATCH_SIGNATURE, PROPAGATE_SIGNATURE, RECORD_SIGNATURE, RHS_SIGNATURE,
 )
 
 _F8 = nt.float64
@@ -58,6 +58,7 @@ RHS_ARGS = numba_types(RHS_SIGNATURE)
 FLIGHT_COMPUTER_ARGS = numba_types(FLIGHT_COMPUTER_SIGNATURE)
 RECORD_ARGS = numba_types(RECORD_SIGNATURE)
 PROPAGATE_ARGS = numba_types(PROPAGATE_SIGNATURE)
+PROPAGATE_BATCH_ARGS = numba_types(PROPAGATE_BATCH_SIGNATURE)
 
 
 def _late_callees():
@@ -101,9 +102,11 @@ def is_cached(dispatcher, args) -> bool | None:
         return None
 
 
-def cold() -> bool:
-    """True when the cache lacks the compiled flight (a first run will compile for seconds)."""
-    return is_cached(_prop.propagate, PROPAGATE_ARGS) is False
+def cold(batch: bool = False) -> bool:
+    """True when the cache lacks the compiled flight (a first run will compile for seconds):
+    the one-flight propagator, or (``batch``) it or the batch's."""
+    return (is_cached(_prop.propagate, PROPAGATE_ARGS) is False
+            or (batch and is_cached(_prop.propagate_batch, PROPAGATE_BATCH_ARGS) is False))
 
 
 def _parallel_allowed() -> bool:
@@ -181,12 +184,18 @@ def ensure() -> None:
 
 def compile_flight() -> bool:
     """Compile every flight kernel into the cache now, on both cores when it is cold (True
-    when it was cold). For a parent about to start worker processes that share the cache
-    (a campaign's process pool): they then load the kernels instead of each compiling them."""
-    if is_cached(_prop.propagate, PROPAGATE_ARGS) is not False:
+    when it was cold): the one-flight propagator and the lock-step batch's. For a parent
+    about to start worker processes that share the cache (a campaign's process pool): they
+    then load the kernels instead of each compiling them."""
+    one = is_cached(_prop.propagate, PROPAGATE_ARGS) is False
+    batch = is_cached(_prop.propagate_batch, PROPAGATE_BATCH_ARGS) is False
+    if not (one or batch):
         return False
     ensure()
-    _prop.propagate.compile(PROPAGATE_ARGS)
+    if one:
+        _prop.propagate.compile(PROPAGATE_ARGS)
+    if batch:
+        _prop.propagate_batch.compile(PROPAGATE_BATCH_ARGS)
     return True
 
 

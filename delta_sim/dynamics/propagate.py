@@ -4,6 +4,10 @@
 in one compiled call (call it repeatedly to show progress). Each vehicle's arithmetic uses
 only its own rows of the arrays, and time is ``step * dt`` (never accumulated), so a
 vehicle's result is bit-identical whatever its batch-mates and whatever the chunking.
+:func:`propagate_batch` takes the same arguments and leaves every vehicle in the same state,
+bit for bit, with the vehicles of a batch in lock-step: each RK4 stage of up to LANES of them
+is one call of :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs_lanes`, whose coupled core
+LLVM vectorises across the vehicles (docs/vehicle.md section 8, eleventh pass).
 
 Flight computer (every ``ap_every`` steps, i.e. at the autopilot rate, before the step):
 guidance -> commanded attitude; attitude error from the error quaternion; the discrete
@@ -32,13 +36,13 @@ import numpy as np
 from delta_sim._jit import kernel
 from delta_sim.dynamics.kinematics import quat_multiply
 from delta_sim.environment.frames import quat_from_dcm
-from delta_sim.dynamics.vehicle_rhs import RHS_FULL, RHS_STAGE, actuator_rates, vehicle_rhs
+from delta_sim.dynamics.vehicle_rhs import RHS_FULL, RHS_STAGE, actuator_rates, vehicle_rhs, vehicle_rhs_lanes
 from delta_sim.integrate import rk4_step
 from delta_sim.kernel_interface import (
     D_CMD_PITCH, D_CMD_ROLL, D_CMD_YAW, DISC_RECORDED, GIMBAL_PITCH, GIMBAL_YAW, ROLL_TORQUE, D_ERR_PITCH, D_ERR_ROLL, D_ERR_YAW, D_STEER_DIR, D_STEER_T, D_T_CUT, D_UPFG_GUID, D_X0, DG_ALT,
     DG_BAD_TANK, GUID_NONE, GUID_TABLE, GUID_UPFG, P_ROLL_REF, P_STEER_RATE, N_AP_IN, N_AP_OUT, P_ALT_FLOOR, P_AP_NSCHED, P_AP_NX, P_ATT_ERR_MAX, P_DR_X,
     P_DR_Y, P_DR_Z, P_EARTH_RATE, P_GUID_MODE, P_KICK, P_N_MAN, P_N_PITCH, P_QL0, P_QL1, P_QL2,
-    P_QL3, P_T_KICK, P_T_RISE, P_UP_X, P_UP_Y, P_UP_Z, POS, QUAT, RATE, VEL,
+    P_QL3, P_T_KICK, P_T_RISE, P_UP_X, P_UP_Y, P_UP_Z, POS, QUAT, RATE, VEL, LANES, P_N_TANKS,
 )
 from delta_sim.vehicle.propulsion import table_interp
 
@@ -230,6 +234,50 @@ def _record(t, x, disc, diag, rec, r):
 
 
 @kernel(inline=True)
+def _sample(t, x, p, pi, mi, ati, ami, disc):
+    """The flight computer's sample at ``t`` (:func:`flight_computer`); True when the attitude
+    error it found is beyond ``P_ATT_ERR_MAX`` (loss of control: the flight ends, LIMITS)."""
+    flight_computer(t, x, p, pi, mi, ati, ami, disc)
+    lim = p[P_ATT_ERR_MAX]
+    return abs(disc[D_ERR_ROLL]) > lim or abs(disc[D_ERR_PITCH]) > lim or abs(disc[D_ERR_YAW]) > lim
+
+
+@kernel(inline=True)
+def _first_nonfinite(x):
+    """Index of the first non-finite element of ``x``, -1 if none. (x - x is 0 for a finite x
+    and NaN otherwise: one branch-free pass, and the search only when there is one.)"""
+    ns = x.shape[0]
+    chk = 0.0
+    for j in range(ns):
+        chk += x[j] - x[j]
+    bad = -1
+    if chk != 0.0:
+        for j in range(ns):
+            if not math.isfinite(x[j]):
+                bad = j
+                break
+    return bad
+
+
+@kernel(inline=True)
+def _nonfinite_cause(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, out, dg, w, disc, rec_i, bad):
+    """The fail code of a step from ``(t, x_prev)`` whose state came out non-finite at element
+    ``bad``: re-evaluate the first stage at the (finite) state before the step, record it in
+    the last column of ``rec_i``, and name the cause; a slosh kernel's non-finite output
+    contaminates every derivative through the coupled solve, so it is checked first
+    (TANK_FAIL + k), then the first non-finite derivative. ``out``: scratch of the state's
+    length."""
+    vehicle_rhs(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, out, dg, w, np.int64(RHS_FULL))
+    _record(t, x_prev, disc, dg, rec_i, rec_i.shape[1] - 1)
+    if dg[DG_BAD_TANK] > 0:
+        return TANK_FAIL + int(dg[DG_BAD_TANK]) - 1
+    for j in range(x_prev.shape[0]):
+        if not math.isfinite(out[j]):
+            return j
+    return bad
+
+
+@kernel(inline=True)
 def _stage_rhs(t, x, args, out):
     """:func:`vehicle_rhs` in the argument convention of :func:`delta_sim.integrate.rk4_step`
     (inlined: the compiled step calls the RHS directly)."""
@@ -300,9 +348,7 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
         while step < stop:
             t = step * dt
             if step % ap_every == 0 and step > 0:
-                flight_computer(t, x, p, pi, mi, ati, ami, disc)
-                lim = p[P_ATT_ERR_MAX]
-                if abs(disc[D_ERR_ROLL]) > lim or abs(disc[D_ERR_PITCH]) > lim or abs(disc[D_ERR_YAW]) > lim:
+                if _sample(t, x, p, pi, mi, ati, ami, disc):
                     status[i] = LIMITS
                     fail_code[i] = LIM_ATTITUDE
                     fail_t[i] = t
@@ -325,34 +371,13 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
                 x_prev[j] = x[j]
             rk4_step(_stage_rhs, t, x, h, (model, p, tp, tt, ae, th, wi, cp, cy, cr, dg, w, stage),
                      k1, k2, k3, k4, xt, given)
-            # x - x is 0 for a finite x and NaN otherwise: one branch-free pass, and the search
-            # for the first non-finite element only when there is one
-            chk = 0.0
-            for j in range(ns):
-                chk += x[j] - x[j]
-            bad = -1
-            if chk != 0.0:
-                for j in range(ns):
-                    if not math.isfinite(x[j]):
-                        bad = j
-                        break
+            bad = _first_nonfinite(x)
             step += 1
             t_new = t + h
             if bad >= 0:
-                # name the cause: re-evaluate the first stage at the (finite) state before the
-                # step; a slosh kernel's non-finite output contaminates every derivative
-                # through the coupled solve, so it is checked first
-                vehicle_rhs(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, k1, dg, w, full)
-                _record(t, x_prev, disc, dg, rec[i], rec.shape[2] - 1)
-                if dg[DG_BAD_TANK] > 0:
-                    bad = TANK_FAIL + int(dg[DG_BAD_TANK]) - 1
-                else:
-                    for j in range(ns):
-                        if not math.isfinite(k1[j]):
-                            bad = j
-                            break
                 status[i] = NONFINITE
-                fail_code[i] = bad
+                fail_code[i] = _nonfinite_cause(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, k1, dg, w,
+                                                disc, rec[i], bad)
                 fail_t[i] = t_new
                 break
             last = step == n_total[i] or cut
@@ -376,3 +401,179 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
         n_done[i] = step
         if status[i] == RUNNING and step >= n_total[i]:
             status[i] = DONE
+
+
+@kernel(inline=True)
+def _lanes_rhs(t, x, args, out):
+    """:func:`vehicle_rhs_lanes` in the argument convention of :func:`rk4_step`: ``x`` and
+    ``out`` hold the lanes' states one after another."""
+    model, ns, nl, idx, p, tp, tt, ae, th, wi, dc, dg, w, z, zt = args
+    vehicle_rhs_lanes(model, t, x, ns, nl, idx, p, tp, tt, ae, th, wi, dc, out, dg, w, z, zt)
+
+
+@kernel(inline=True)
+def _leave(m, nl, ns, step, X, n_done, idx, lanes):
+    """Lane m's vehicle leaves the block at ``step``: its state back to its row of ``X``; the
+    last lane (state, previous state, first stage) moves into lane m. Returns the new count."""
+    i = idx[m]
+    xb = lanes[0]
+    for c in range(ns):
+        X[i, c] = xb[m * ns + c]
+    n_done[i] = step
+    last = nl - 1
+    if m != last:
+        for r in range(3):  # xb, x_prev, k1
+            row = lanes[r]
+            for c in range(ns):
+                row[m * ns + c] = row[last * ns + c]
+        idx[m] = idx[last]
+    return last
+
+
+@kernel(refcount=False)
+def propagate_batch(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last,
+                    P, TP, TT, aero, thr, wind, pitch, man, ap_t, ap_m,
+                    dt, ap_every, rec_every, n_chunk, rec, n_rec, ws, diag, rk, lanes, Z, ZT, stops, idx):
+    """:func:`propagate` for a batch, with the vehicles in lock-step.
+
+    The same arguments, then scratch: ``lanes`` (7, LANES * n_states), ``Z`` and ``ZT`` (the
+    coupled core's exchange, :func:`vehicle_rhs_lanes`), ``stops`` (N,) and ``idx`` (LANES,) int. Every vehicle ends this call where
+    :func:`propagate` would leave it, bit for bit: its arithmetic is the same, only its order
+    among the vehicles differs.
+
+    Up to LANES running vehicles at the same step (and with the same number of tanks) form a
+    block; the block takes its RK4 steps together, one :func:`vehicle_rhs_lanes` per stage
+    (the coupled core across the lanes), while each vehicle's flight computer, records and
+    checks run as in :func:`propagate`, one vehicle after another. A vehicle leaves the block
+    when its flight ends, and before a step that is not a whole ``dt`` (its last, or the one
+    its engine cut-off falls in): :func:`propagate` itself then takes it, alone, to the end of
+    this call, as it does the first sample of each flight.
+    """
+    n = X.shape[0]
+    ns = X.shape[1]
+    full = np.int64(RHS_FULL)
+    zero = np.int64(0)
+    for i in range(n):
+        stops[i] = min(n_done[i] + n_chunk, n_total[i])
+        if status[i] == RUNNING and n_done[i] == 0 and n_rec[i] == 0:  # the first sample
+            propagate(model, X[i:i + 1], DISC[i:i + 1], status[i:i + 1], fail_code[i:i + 1], fail_t[i:i + 1],
+                      n_done[i:i + 1], n_total[i:i + 1], h_last[i:i + 1], P[i:i + 1], TP[i:i + 1], TT[i:i + 1],
+                      aero[i:i + 1], thr[i:i + 1], wind[i:i + 1], pitch[i:i + 1], man[i:i + 1], ap_t[i:i + 1],
+                      ap_m[i:i + 1], dt, ap_every, rec_every, zero, rec[i:i + 1], n_rec[i:i + 1], ws[i:i + 1],
+                      diag[i:i + 1], rk)
+    xb = lanes[0]
+    xp = lanes[1]
+    k1 = lanes[2]
+    k2 = lanes[3]
+    k3 = lanes[4]
+    k4 = lanes[5]
+    xt = lanes[6]
+    g = 0
+    while g < n:
+        nl = 0
+        j = g
+        while j < n and nl < LANES:
+            if status[j] == RUNNING and n_done[j] < stops[j] and (
+                    nl == 0 or (n_done[j] == n_done[idx[0]] and P[j, P_N_TANKS] == P[idx[0], P_N_TANKS])):
+                idx[nl] = j
+                nl += 1
+            j += 1
+        g = j
+        if nl < 2:
+            continue
+        step = n_done[idx[0]]
+        stop = stops[idx[0]]
+        for m in range(nl):
+            i = idx[m]
+            stop = min(stop, stops[i])
+            for c in range(ns):
+                xb[m * ns + c] = X[i, c]
+        given = False  # k1 holds every lane's first stage of this step
+        while step < stop and nl > 0:
+            t = step * dt
+            # a step that is not a whole dt: the vehicle goes on alone
+            m = 0
+            while m < nl:
+                i = idx[m]
+                if step >= n_total[i] - 1 or DISC[i, D_T_CUT] < t + dt:
+                    nl = _leave(m, nl, ns, step, X, n_done, idx, lanes)
+                else:
+                    m += 1
+            if step % ap_every == 0 and step > 0:
+                m = 0
+                while m < nl:
+                    i = idx[m]
+                    if _sample(t, xb[m * ns:(m + 1) * ns], P[i], pitch[i], man[i], ap_t[i], ap_m[i], DISC[i]):
+                        status[i] = LIMITS
+                        fail_code[i] = LIM_ATTITUDE
+                        fail_t[i] = t
+                        nl = _leave(m, nl, ns, step, X, n_done, idx, lanes)
+                    else:
+                        m += 1
+            if nl == 0:
+                break
+            nn = nl * ns
+            if given:  # the commands enter the RHS only here: the flight computer may have changed them
+                for m in range(nl):
+                    i = idx[m]
+                    o = m * ns
+                    k1[o + GIMBAL_PITCH], k1[o + GIMBAL_YAW], k1[o + ROLL_TORQUE] = actuator_rates(
+                        P[i], DISC[i, D_CMD_PITCH], DISC[i, D_CMD_YAW], DISC[i, D_CMD_ROLL], xb[o + GIMBAL_PITCH],
+                        xb[o + GIMBAL_YAW], xb[o + ROLL_TORQUE])
+            for c in range(nn):
+                xp[c] = xb[c]
+            rk4_step(_lanes_rhs, t, xb[:nn], dt, (model, ns, nl, idx, P, TP, TT, aero, thr, wind, DISC, diag, ws, Z, ZT),
+                     k1[:nn], k2[:nn], k3[:nn], k4[:nn], xt[:nn], given)
+            step += 1
+            t_new = t + dt
+            m = 0
+            while m < nl:
+                bad = _first_nonfinite(xb[m * ns:(m + 1) * ns])
+                if bad >= 0:
+                    i = idx[m]
+                    d = DISC[i]
+                    status[i] = NONFINITE
+                    fail_code[i] = _nonfinite_cause(model, t, xp[m * ns:(m + 1) * ns], P[i], TP[i], TT[i], aero[i],
+                                                    thr[i], wind[i], d[D_CMD_PITCH], d[D_CMD_YAW], d[D_CMD_ROLL],
+                                                    rk[0], diag[i], ws[i], d, rec[i], bad)
+                    fail_t[i] = t_new
+                    nl = _leave(m, nl, ns, step, X, n_done, idx, lanes)
+                else:
+                    m += 1
+            given = False
+            if step % rec_every == 0:
+                # t + dt, and the next step's t = step dt, can differ in the last bit
+                given = t_new == step * dt
+                m = 0
+                while m < nl:
+                    i = idx[m]
+                    o = m * ns
+                    r = n_rec[i]
+                    if r < rec.shape[2]:
+                        d = DISC[i]
+                        vehicle_rhs(model, t_new, xb[o:o + ns], P[i], TP[i], TT[i], aero[i], thr[i], wind[i],
+                                    d[D_CMD_PITCH], d[D_CMD_YAW], d[D_CMD_ROLL], k1[o:o + ns], diag[i], ws[i], full)
+                        _record(t_new, xb[o:o + ns], d, diag[i], rec[i], r)
+                        n_rec[i] = r + 1
+                    else:
+                        given = False
+                    if diag[i, DG_ALT] < P[i, P_ALT_FLOOR] and t_new > 1.0:
+                        status[i] = LIMITS
+                        fail_code[i] = LIM_GROUND
+                        fail_t[i] = t_new
+                        nl = _leave(m, nl, ns, step, X, n_done, idx, lanes)
+                    else:
+                        m += 1
+        for m in range(nl):
+            i = idx[m]
+            for c in range(ns):
+                X[i, c] = xb[m * ns + c]
+            n_done[i] = step
+    # what the blocks left (a vehicle alone, a last step, a cut-off, another step count)
+    for i in range(n):
+        if status[i] == RUNNING and n_done[i] < stops[i]:
+            propagate(model, X[i:i + 1], DISC[i:i + 1], status[i:i + 1], fail_code[i:i + 1], fail_t[i:i + 1],
+                      n_done[i:i + 1], n_total[i:i + 1], h_last[i:i + 1], P[i:i + 1], TP[i:i + 1], TT[i:i + 1],
+                      aero[i:i + 1], thr[i:i + 1], wind[i:i + 1], pitch[i:i + 1], man[i:i + 1], ap_t[i:i + 1],
+                      ap_m[i:i + 1], dt, ap_every, rec_every, stops[i] - n_done[i], rec[i:i + 1], n_rec[i:i + 1],
+                      ws[i:i + 1], diag[i:i + 1], rk)

@@ -89,25 +89,27 @@ from delta_sim.environment.atmosphere import us76
 from delta_sim.environment.earth import WGS84_A, WGS84_F
 from delta_sim.environment.gravity import gravity_j2
 from delta_sim.kernel_interface import (
-    DG_AERO_FX, DG_AERO_FY, DG_AERO_FZ, DG_AERO_L, DG_AERO_M, DG_AERO_N, DG_AIRSPEED, DG_ALPHA,
-    DG_ALT, DG_BAD_TANK, DG_BETA, DG_CA, DG_CLAT, DG_CNA, DG_GBAR, DG_IXX, DG_IYY, DG_IZZ, DG_MACH,
-    DG_MASS, DG_MDOT, DG_PRES, DG_QBAR, DG_RHO, DG_RIGID_MASS, DG_SLAT, DG_SOS, DG_SPEED_INERTIAL,
-    DG_SPEED_REL, DG_TANK0, DG_TEMP, DG_THRUST, DG_XCG, DG_XCP, DT_BLOCK, DT_FX, DT_FY, DT_FZ, DT_H,
-    DT_MASS, DT_OMEGA, DT_UY, DT_UZ, DT_XS, DT_ZR, DT_ZT, GIMBAL_PITCH, GIMBAL_YAW, P_A_EXIT, P_ACT_BW,
-    P_AERO, P_B_REF, P_CD, P_CLP, P_CLR, P_CMQ, P_CNP, P_CNR, P_DAMP_WRT_AIR, P_EARTH_RATE,
-    P_GIMBAL_LIM, P_GIMBAL_RATE, P_GM, P_GRAVITY, P_ISP_G0, P_IXX_S, P_IXY_S, P_IYY_S, P_IYZ_S,
-    P_IZX_S, P_IZZ_S, P_J2, P_L_REF, P_M_S, P_N_AERO, P_N_TANKS, P_N_THR, P_N_WIND, P_RE, P_ROLL_BW,
-    P_ROLL_LIM, P_S_REF, P_T_VAC, P_THRUST, P_V_FLOOR, P_X_GIMBAL, P_X_S, POS, QUAT, RATE,
-    ROLL_TORQUE, T_MASS, T_Y, T_YD, T_Z, T_ZD, TANK0, TANK_BLOCK, TP_ALPHA, TP_BOTTOM_X, TP_DENSITY,
-    TP_FLOW_FRAC, TP_FSCALE, TP_GBAR_FIX, TP_MSCALE, TP_OMEGA_FIX, TP_RADIUS, TP_SW_COEF, TP_ZETA_R,
-    TP_ZETA_T, VEL, W_TANK0, TP_BARREL_HI, TP_BARREL_LO, TP_N_ROWS, TP_SHAPED, WT_DAMPF, WT_IN_BARREL,
-    WT_LENGTH, WT_SURF_R, DT_IN_BARREL, DT_SURFACE_R, WM_CDX, WM_IDOT, WM_IYY, WM_IZZ, WM_LP, WM_MDDOT, WM_QDOT, WM_MR, WM_MS, WM_MX, WM_T, WM_THROTTLE, WM_TVALID, WM_VALID,
-    WM_XCG, WT_A0, WT_BLOCK,
-    WT_C, WT_G0, WT_GBAR, WT_H, WT_I0, WT_M0, WT_MKEY, WT_MS, WT_N, WT_OMEGA, WT_RHO, WT_TH, WT_X0,
-    WT_X0POS, WT_XS, WT_ZR, WT_ZT, diag_size, ws_size,
-    P_VARIABLE_MASS, WT_DM0, WT_DS0, WT_DJ0, WT_DSL, WT_D2SL, WT_SEG, WM_AERO_SEG, WM_WIND_SEG,
+    CP_A, CP_AB, CP_BAD, CP_BSUM, CP_CDX, CP_DCM, CP_G, CP_MDOT, CP_SIZE, CP_VMASS, CP_W, CP_WD, CP_XCG,
+    CT_A0, CT_ACC, CT_ALPHA, CT_BLOCK, CT_C, CT_G0, CT_GAPP, CT_GBAR, CT_MS, CT_N, CT_OMEGA, CT_RADIUS,
+    CT_RHO, CT_X0, CT_XS, CT_Y, CT_YD, CT_Z, CT_ZD, CT_ZR, CT_ZT, DG_AERO_FX, DG_AERO_FY, DG_AERO_FZ,
+    DG_AERO_L, DG_AERO_M, DG_AERO_N, DG_AIRSPEED, DG_ALPHA, DG_ALT, DG_BAD_TANK, DG_BETA, DG_CA, DG_CLAT,
+    DG_CNA, DG_GBAR, DG_IXX, DG_IYY, DG_IZZ, DG_MACH, DG_MASS, DG_MDOT, DG_PRES, DG_QBAR, DG_RHO,
+    DG_RIGID_MASS, DG_SLAT, DG_SOS, DG_SPEED_INERTIAL, DG_SPEED_REL, DG_TANK0, DG_TEMP, DG_THRUST, DG_XCG,
+    DG_XCP, DT_BLOCK, DT_FX, DT_FY, DT_FZ, DT_H, DT_IN_BARREL, DT_MASS, DT_OMEGA, DT_SURFACE_R, DT_UY,
+    DT_UZ, DT_XS, DT_ZR, DT_ZT, D_CMD_PITCH, D_CMD_ROLL, D_CMD_YAW, GIMBAL_PITCH, GIMBAL_YAW, LANES, POS,
+    P_ACT_BW, P_AERO, P_A_EXIT, P_B_REF, P_CD, P_CLP, P_CLR, P_CMQ, P_CNP, P_CNR, P_DAMP_WRT_AIR,
+    P_EARTH_RATE, P_GIMBAL_LIM, P_GIMBAL_RATE, P_GM, P_GRAVITY, P_ISP_G0, P_IXX_S, P_IXY_S, P_IYY_S,
+    P_IYZ_S, P_IZX_S, P_IZZ_S, P_J2, P_L_REF, P_M_S, P_N_AERO, P_N_TANKS, P_N_THR, P_N_WIND, P_RE,
+    P_ROLL_BW, P_ROLL_LIM, P_S_REF, P_THRUST, P_T_VAC, P_VARIABLE_MASS, P_V_FLOOR, P_X_GIMBAL, P_X_S,
+    QUAT, RATE, ROLL_TORQUE, TANK0, TANK_BLOCK, TP_ALPHA, TP_BARREL_HI, TP_BARREL_LO, TP_BOTTOM_X,
+    TP_DENSITY, TP_FLOW_FRAC, TP_FSCALE, TP_GBAR_FIX, TP_MSCALE, TP_N_ROWS, TP_OMEGA_FIX, TP_RADIUS,
+    TP_SHAPED, TP_SW_COEF, TP_ZETA_R, TP_ZETA_T, T_MASS, T_Y, T_YD, T_Z, T_ZD, VEL, WM_AERO_SEG, WM_BLOCK,
+    WM_CDX, WM_IDOT, WM_IYY, WM_IZZ, WM_LP, WM_MDDOT, WM_MR, WM_MS, WM_MX, WM_QDOT, WM_T, WM_THROTTLE,
+    WM_TVALID, WM_VALID, WM_WIND_SEG, WM_XCG, WT_BLOCK, WT_D2SL, WT_DAMPF, WT_DJ0, WT_DM0, WT_DS0, WT_DSL,
+    WT_GBAR, WT_H, WT_I0, WT_IN_BARREL, WT_LENGTH, WT_M0, WT_MKEY, WT_MS, WT_OMEGA, WT_SEG, WT_SURF_R,
+    WT_TH, WT_X0POS, WT_XS, WT_ZR, WT_ZT, W_TANK0, coupling_size, diag_size, ws_size,
 )
-from delta_sim.slosh.models import BAUER, BAUER_EQ20, SPHERICAL, slosh_accel, slosh_axial, sphere_s2
+from delta_sim.slosh.models import BAUER, BAUER_EQ20, PENDULUM, SPHERICAL, SPRING, slosh_accel, slosh_axial, sphere_s2
 from delta_sim.vehicle.aero import aero_coefficients_from
 from delta_sim.vehicle.mass_properties import (
     GBAR_MIN, shaped_bracket, shaped_fill_at, shaped_rates_at, slosh_frequency, smooth_wall_zeta_fast,
@@ -118,7 +120,8 @@ from delta_sim.vehicle.propulsion import table_interp, table_interp2_from, table
 #: slosh model id meaning "no slosh": all liquid is part of the rigid body
 MODEL_NONE = -1
 
-__all__ = ["vehicle_rhs", "diag_size", "ws_size", "MODEL_NONE", "RHS_FULL", "RHS_STAGE"]
+__all__ = ["vehicle_rhs", "vehicle_rhs_lanes", "diag_size", "ws_size", "coupling_size", "MODEL_NONE", "RHS_FULL",
+           "RHS_STAGE"]
 
 #: ``mode`` of :func:`vehicle_rhs`: derivatives and every diagnostic (recorded samples, and the
 #: default), or derivatives only (the RK4 stages: the DG_* and per-tank DT_* entries are left
@@ -519,28 +522,14 @@ def actuator_rates(P, cmd_p, cmd_y, cmd_r, dlp, dly, trl):
             P[P_ROLL_BW] * (min(max(cmd_r, -tl), tl) - trl))
 
 
-@kernel(refcount=False)
-def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds, diag, ws, mode=RHS_FULL):
-    """ds = f(t, s) for one vehicle; fills ``diag`` (DG_*, DT_*) as a by-product.
-
-    model: slosh model id (``delta_sim.slosh.models``) or MODEL_NONE; t: time, s; s: state;
-    P (NP,), TP (T, NTP), TT (T, rows, SHAPE_TABLE) (the modal tables of shaped tanks), aero
-    (NA, 4), thr (NT, 2), wind (NW, 3): parameter arrays (delta_sim.kernel_interface);
-    cmd_p, cmd_y (rad), cmd_r (N m): the flight computer's held commands; ws: workspace
-    (length :func:`ws_size`, zeros before the first call).
-
-    mode RHS_STAGE (the propagator's RK4 stages) computes the same ``ds`` but leaves the
-    diagnostics (DG_* except DG_BAD_TANK, and the per-tank DT_*) alone, and reuses the tank fills and rigid-body mass properties of the
-    previous call on this ``ws`` when every tank's liquid mass is bitwise the same (they are
-    functions of those masses alone; RK4's second and third stages usually agree, since the
-    mass flow depends on time only); likewise the throttle and its slope when t is bitwise the
-    same, and the variable-mass rates (cdot, I_dot, the drain station, qdot) when both keys
-    hit (tests/test_rhs_memo.py). RHS_FULL always recomputes them and fills ``diag``.
-
-    Compiled without numba's reference counting (``_nrt=False``): it allocates nothing,
-    and the per-call increments of its nine array arguments' reference counts (atomic
-    operations) were ~20 % of the flight's time.
-    """
+@kernel(inline=True)
+def rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, lane, stride):
+    """:func:`vehicle_rhs` up to the coupled core: the environment, the mass properties, the
+    forces and moments on the rigid body and each tank's slosh parameters, written into lane
+    ``lane`` of the core's exchange (``Z``: COUPLING, entry f at ``Z[f * stride + lane]``;
+    ``ZT``: a TANK_COUPLING block per tank, tank k's entry f at ``ZT[(k * CT_BLOCK + f) *
+    stride + lane]``), and, when ``full``, the diagnostics DG_* (except DG_BAD_TANK) and the
+    tanks' workspace entries the per-tank diagnostics read."""
     nt = int(P[P_N_TANKS])
     wm = W_TANK0 + WT_BLOCK * nt
     rx = s[POS]
@@ -590,7 +579,6 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         wiz = cl * w_n
 
     # ---- mass properties: tank fill, slosh analog (Eqs 3-4), rigid body ---------------------
-    full = mode != RHS_STAGE
     same = not full and ws[wm + WM_VALID] == 1.0
     if same:
         for k in range(nt):
@@ -824,13 +812,13 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
         mvz -= idot * wz
 
     gbar_qs = fx * (1.0 / (m_r + ms_tot))
-    bad_tank = 0
     gs_of = -1.0
     gs = 1.0
 
-    # ---- slosh: affine pieces of every tank, then the coupled 6 x 6 system --------------------
-    # the 6 x 6 system A (a_b, wd) = b: the rigid body's terms, then each tank's
-    # (tank_coupling_add); A's 33 entries in solve6_coupled's order (a10 = a20 = a30 = 0)
+    # ---- into the coupled core's exchange: the rigid body's part of the 6 x 6 system -----------
+    # A (a_b, wd) = b (coupling_core adds each tank's, tank_coupling_add); A's 33 entries in
+    # solve6_coupled's order (a10 = a20 = a30 = 0); what rhs_tail needs; then each tank's slosh
+    # parameters
     o = 0.0
     nxy = 0.0 - pxy
     nyz = 0.0 - pyz
@@ -841,13 +829,34 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
                o, o, ixx, nxy, nzx,
                o, o, o, nxy, iyy, nyz,
                o, o, o, nzx, nyz, izz)
-    A = a_rigid  # (numba builds a long tuple only into a name assigned once)
     if vmass:
         bv = (fx + fvx, fy + fvy, fz + fvz, mxe + mvx, mye + mvy, mze + mvz)
     else:
         bv = (fx, fy, fz, mxe, mye, mze)
+    store_system(Z, lane, stride, a_rigid, bv)
+    Z[CP_XCG * stride + lane] = xcg
+    Z[CP_W * stride + lane] = wx
+    Z[(CP_W + 1) * stride + lane] = wy
+    Z[(CP_W + 2) * stride + lane] = wz
+    Z[CP_CDX * stride + lane] = cdx
+    Z[CP_VMASS * stride + lane] = 1.0 if vmass else 0.0
+    Z[CP_DCM * stride + lane] = c11
+    Z[(CP_DCM + 1) * stride + lane] = c12
+    Z[(CP_DCM + 2) * stride + lane] = c13
+    Z[(CP_DCM + 3) * stride + lane] = c21
+    Z[(CP_DCM + 4) * stride + lane] = c22
+    Z[(CP_DCM + 5) * stride + lane] = c23
+    Z[(CP_DCM + 6) * stride + lane] = c31
+    Z[(CP_DCM + 7) * stride + lane] = c32
+    Z[(CP_DCM + 8) * stride + lane] = c33
+    Z[CP_G * stride + lane] = gx
+    Z[(CP_G + 1) * stride + lane] = gy
+    Z[(CP_G + 2) * stride + lane] = gz
+    Z[CP_MDOT * stride + lane] = mdot
+    Z[CP_BAD * stride + lane] = 0.0
     for k in range(nt):
         w0 = W_TANK0 + WT_BLOCK * k
+        b = TANK0 + TANK_BLOCK * k
         ms = ws[w0 + WT_MS]
         # the radius the Bauer model sees: the free surface's (the tank's in a barrel)
         a_t = ws[w0 + WT_SURF_R]
@@ -874,38 +883,196 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
             ws[w0 + WT_GBAR] = gb
             ws[w0 + WT_ZR] = zr
             ws[w0 + WT_ZT] = zt
-        if ms <= 0.0:
-            continue
-        b = TANK0 + TANK_BLOCK * k
-        y = s[b + T_Y]
-        z = s[b + T_Z]
-        a0y, a0z, x0a, n11, n12, n21, n22, cy, cz, px, g0x, g0y, g0z = tank_forcing(
-            model, y, z, s[b + T_YD], s[b + T_ZD], om, gb, zr, zt, TP[k, TP_ALPHA], a_t, ws[w0 + WT_XS],
-            xcg, wx, wy, wz, cdx, vmass)
-        if not math.isfinite(a0y + a0z + x0a + n11 + cy):
-            bad_tank = k + 1
-        py = y
-        pz = z
-        A, bv = tank_coupling_add(A, bv, ms, px, py, pz, g0x, g0y, g0z, a0y, a0z, x0a, n11, n12, n21, n22,
-                                  cy, cz)
-        ws[w0 + WT_RHO] = px
-        ws[w0 + WT_RHO + 1] = py
-        ws[w0 + WT_RHO + 2] = pz
-        ws[w0 + WT_G0] = g0x
-        ws[w0 + WT_G0 + 1] = g0y
-        ws[w0 + WT_G0 + 2] = g0z
-        ws[w0 + WT_A0] = a0y
-        ws[w0 + WT_A0 + 1] = a0z
-        ws[w0 + WT_N] = n11
-        ws[w0 + WT_N + 1] = n12
-        ws[w0 + WT_N + 2] = n21
-        ws[w0 + WT_N + 3] = n22
-        ws[w0 + WT_C] = cy
-        ws[w0 + WT_C + 1] = cz
-        ws[w0 + WT_X0] = x0a
-    abx, aby, abz, wdx, wdy, wdz = solve6_coupled(A, bv)
+        c0 = CT_BLOCK * k
+        ZT[(c0 + CT_MS) * stride + lane] = ms
+        ZT[(c0 + CT_Y) * stride + lane] = s[b + T_Y]
+        ZT[(c0 + CT_Z) * stride + lane] = s[b + T_Z]
+        ZT[(c0 + CT_YD) * stride + lane] = s[b + T_YD]
+        ZT[(c0 + CT_ZD) * stride + lane] = s[b + T_ZD]
+        ZT[(c0 + CT_OMEGA) * stride + lane] = om
+        ZT[(c0 + CT_GBAR) * stride + lane] = gb
+        ZT[(c0 + CT_ZR) * stride + lane] = zr
+        ZT[(c0 + CT_ZT) * stride + lane] = zt
+        ZT[(c0 + CT_ALPHA) * stride + lane] = TP[k, TP_ALPHA]
+        ZT[(c0 + CT_RADIUS) * stride + lane] = a_t
+        ZT[(c0 + CT_XS) * stride + lane] = ws[w0 + WT_XS]
+    if full:
+        diag[DG_ALT] = alt
+        diag[DG_SPEED_REL] = math.sqrt((vx + we * ry) ** 2 + (vy - we * rx) ** 2 + vz * vz)
+        diag[DG_SPEED_INERTIAL] = math.sqrt(vx * vx + vy * vy + vz * vz)
+        diag[DG_QBAR] = qbar
+        diag[DG_MACH] = mach
+        diag[DG_ALPHA] = alpha
+        diag[DG_BETA] = beta
+        diag[DG_MASS] = m_r + ms_tot
+        diag[DG_XCG] = xcg
+        diag[DG_IXX] = ixx
+        diag[DG_IYY] = iyy
+        diag[DG_IZZ] = izz
+        diag[DG_TEMP] = temp
+        diag[DG_PRES] = p_amb
+        diag[DG_RHO] = rho
+        diag[DG_SOS] = a_snd
+        diag[DG_AIRSPEED] = vm
+        diag[DG_AERO_FX] = fax
+        diag[DG_AERO_FY] = fay
+        diag[DG_AERO_FZ] = faz
+        diag[DG_AERO_L] = mal
+        diag[DG_AERO_M] = mam
+        diag[DG_AERO_N] = man
+        diag[DG_THRUST] = thrust
+        diag[DG_GBAR] = gbar_qs
+        diag[DG_CA] = ca
+        diag[DG_CNA] = cna
+        diag[DG_XCP] = xcp
+        diag[DG_SLAT] = sl
+        diag[DG_CLAT] = cl
+        diag[DG_MDOT] = mdot
+        diag[DG_RIGID_MASS] = m_r
 
-    # ---- slosh accelerations and tank forces from the solved body accelerations ---------------
+
+@kernel(inline=True)
+def load_system(Z, m, stride):
+    """The 6 x 6 system's 33 entries and right-hand side in lane m of ``Z`` (COUPLING's
+    ``a`` and ``bsum``), as :func:`solve6_coupled`'s two tuples."""
+    o = CP_A * stride + m
+    a = (Z[o], Z[o + stride], Z[o + 2 * stride], Z[o + 3 * stride], Z[o + 4 * stride], Z[o + 5 * stride],
+         Z[o + 6 * stride], Z[o + 7 * stride], Z[o + 8 * stride], Z[o + 9 * stride], Z[o + 10 * stride],
+         Z[o + 11 * stride], Z[o + 12 * stride], Z[o + 13 * stride], Z[o + 14 * stride], Z[o + 15 * stride],
+         Z[o + 16 * stride], Z[o + 17 * stride], Z[o + 18 * stride], Z[o + 19 * stride], Z[o + 20 * stride],
+         Z[o + 21 * stride], Z[o + 22 * stride], Z[o + 23 * stride], Z[o + 24 * stride], Z[o + 25 * stride],
+         Z[o + 26 * stride], Z[o + 27 * stride], Z[o + 28 * stride], Z[o + 29 * stride], Z[o + 30 * stride],
+         Z[o + 31 * stride], Z[o + 32 * stride])
+    q = CP_BSUM * stride + m
+    b = (Z[q], Z[q + stride], Z[q + 2 * stride], Z[q + 3 * stride], Z[q + 4 * stride], Z[q + 5 * stride])
+    return a, b
+
+
+@kernel(inline=True)
+def store_system(Z, m, stride, a, b):
+    """Write the system ``(a, b)`` (:func:`load_system`'s tuples) into lane m of ``Z``."""
+    o = CP_A * stride + m
+    (Z[o], Z[o + stride], Z[o + 2 * stride], Z[o + 3 * stride], Z[o + 4 * stride], Z[o + 5 * stride],
+     Z[o + 6 * stride], Z[o + 7 * stride], Z[o + 8 * stride], Z[o + 9 * stride], Z[o + 10 * stride],
+     Z[o + 11 * stride], Z[o + 12 * stride], Z[o + 13 * stride], Z[o + 14 * stride], Z[o + 15 * stride],
+     Z[o + 16 * stride], Z[o + 17 * stride], Z[o + 18 * stride], Z[o + 19 * stride], Z[o + 20 * stride],
+     Z[o + 21 * stride], Z[o + 22 * stride], Z[o + 23 * stride], Z[o + 24 * stride], Z[o + 25 * stride],
+     Z[o + 26 * stride], Z[o + 27 * stride], Z[o + 28 * stride], Z[o + 29 * stride], Z[o + 30 * stride],
+     Z[o + 31 * stride], Z[o + 32 * stride]) = a
+    q = CP_BSUM * stride + m
+    Z[q], Z[q + stride], Z[q + 2 * stride], Z[q + 3 * stride], Z[q + 4 * stride], Z[q + 5 * stride] = b
+
+
+@kernel(inline=True)
+def coupling_core(model, Z, ZT, nl, stride, nt):
+    """The coupled core of :func:`vehicle_rhs` for lanes ``0 .. nl - 1`` of the exchange ``Z``
+    (written by :func:`rhs_head`): each tank's affine pieces (:func:`tank_forcing`) added to the
+    6 x 6 system (:func:`tank_coupling_add`), the solve (:func:`solve6_coupled`), the slosh
+    accelerations and g_app from the solved body accelerations (module docstring).
+
+    Each step is a loop over the lanes with nothing but arithmetic on ``Z`` and ``ZT`` in it,
+    and the lanes' entries are ``stride`` apart: with a constant stride (``LANES``) and
+    ``model``, and ``Z`` and ``ZT`` two arrays, LLVM vectorises each loop across the lanes
+    (:func:`vehicle_rhs_lanes`; with ``ZT`` a view of ``Z`` it could not tell a tank's entries
+    from the system's at a run-time distance, and did not); with ``nl = stride = 1``
+    it is one vehicle's code (:func:`vehicle_rhs`). Every value is the same expression either
+    way, and each ``a * b + c`` one fused multiply-add (:mod:`delta_sim._jit`): a lane's result
+    does not depend on how many lanes run beside it.
+    """
+    for k in range(nt):
+        zk = ZT[CT_BLOCK * k * stride:]
+        for m in range(nl):
+            ms = zk[CT_MS * stride + m]
+            if ms > 0.0:
+                y = zk[CT_Y * stride + m]
+                z = zk[CT_Z * stride + m]
+                a0y, a0z, x0a, n11, n12, n21, n22, cy, cz, px, g0x, g0y, g0z = tank_forcing(
+                    model, y, z, zk[CT_YD * stride + m], zk[CT_ZD * stride + m],
+                    zk[CT_OMEGA * stride + m], zk[CT_GBAR * stride + m], zk[CT_ZR * stride + m],
+                    zk[CT_ZT * stride + m], zk[CT_ALPHA * stride + m], zk[CT_RADIUS * stride + m],
+                    zk[CT_XS * stride + m], Z[CP_XCG * stride + m], Z[CP_W * stride + m],
+                    Z[(CP_W + 1) * stride + m], Z[(CP_W + 2) * stride + m], Z[CP_CDX * stride + m],
+                    Z[CP_VMASS * stride + m] != 0.0)
+                if not math.isfinite(a0y + a0z + x0a + n11 + cy):
+                    Z[CP_BAD * stride + m] = k + 1.0
+                a_in, b_in = load_system(Z, m, stride)
+                a_out, b_out = tank_coupling_add(a_in, b_in, ms, px, y, z, g0x, g0y, g0z, a0y, a0z, x0a, n11,
+                                                 n12, n21, n22, cy, cz)
+                store_system(Z, m, stride, a_out, b_out)
+                zk[CT_RHO * stride + m] = px
+                zk[CT_G0 * stride + m] = g0x
+                zk[(CT_G0 + 1) * stride + m] = g0y
+                zk[(CT_G0 + 2) * stride + m] = g0z
+                zk[CT_A0 * stride + m] = a0y
+                zk[(CT_A0 + 1) * stride + m] = a0z
+                zk[CT_N * stride + m] = n11
+                zk[(CT_N + 1) * stride + m] = n12
+                zk[(CT_N + 2) * stride + m] = n21
+                zk[(CT_N + 3) * stride + m] = n22
+                zk[CT_C * stride + m] = cy
+                zk[(CT_C + 1) * stride + m] = cz
+                zk[CT_X0 * stride + m] = x0a
+    for m in range(nl):
+        a_all, b_all = load_system(Z, m, stride)
+        abx, aby, abz, wdx, wdy, wdz = solve6_coupled(a_all, b_all)
+        Z[CP_AB * stride + m] = abx
+        Z[(CP_AB + 1) * stride + m] = aby
+        Z[(CP_AB + 2) * stride + m] = abz
+        Z[CP_WD * stride + m] = wdx
+        Z[(CP_WD + 1) * stride + m] = wdy
+        Z[(CP_WD + 2) * stride + m] = wdz
+    # slosh accelerations from the solved body accelerations (the values of a tank without
+    # slosh mass are not used: rhs_tail writes its zeros)
+    for k in range(nt):
+        zk = ZT[CT_BLOCK * k * stride:]
+        for m in range(nl):
+            abx = Z[CP_AB * stride + m]
+            aby = Z[(CP_AB + 1) * stride + m]
+            abz = Z[(CP_AB + 2) * stride + m]
+            wdx = Z[CP_WD * stride + m]
+            wdy = Z[(CP_WD + 1) * stride + m]
+            wdz = Z[(CP_WD + 2) * stride + m]
+            px = zk[CT_RHO * stride + m]
+            py = zk[CT_Y * stride + m]
+            pz = zk[CT_Z * stride + m]
+            # g_app = g0 - a_b + rho x wd
+            gax = zk[CT_G0 * stride + m] - abx + (py * wdz - pz * wdy)
+            gay = zk[(CT_G0 + 1) * stride + m] - aby + (pz * wdx - px * wdz)
+            gaz = zk[(CT_G0 + 2) * stride + m] - abz + (px * wdy - py * wdx)
+            ydd = zk[CT_A0 * stride + m] + zk[CT_N * stride + m] * gay + zk[(CT_N + 1) * stride + m] * gaz
+            zdd = (zk[(CT_A0 + 1) * stride + m] + zk[(CT_N + 2) * stride + m] * gay
+                   + zk[(CT_N + 3) * stride + m] * gaz)
+            xdd = zk[CT_X0 * stride + m] + zk[CT_C * stride + m] * ydd + zk[(CT_C + 1) * stride + m] * zdd
+            zk[CT_ACC * stride + m] = ydd
+            zk[(CT_ACC + 1) * stride + m] = zdd
+            zk[(CT_ACC + 2) * stride + m] = xdd
+            zk[CT_GAPP * stride + m] = gax
+            zk[(CT_GAPP + 1) * stride + m] = gay
+            zk[(CT_GAPP + 2) * stride + m] = gaz
+
+
+@kernel(inline=True)
+def rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, lane, stride):
+    """:func:`vehicle_rhs` after the coupled core: ``ds`` from the state and lane ``lane`` of the
+    exchange ``Z``, ``ZT`` (:func:`coupling_core`'s accelerations, :func:`rhs_head`'s rotation, gravity,
+    cdot and flow), DG_BAD_TANK, and, when ``full``, the per-tank diagnostics."""
+    nt = int(P[P_N_TANKS])
+    vx = s[VEL]
+    vy = s[VEL + 1]
+    vz = s[VEL + 2]
+    q0 = s[QUAT]
+    q1 = s[QUAT + 1]
+    q2 = s[QUAT + 2]
+    q3 = s[QUAT + 3]
+    wx = s[RATE]
+    wy = s[RATE + 1]
+    wz = s[RATE + 2]
+    abx = Z[CP_AB * stride + lane]
+    aby = Z[(CP_AB + 1) * stride + lane]
+    abz = Z[(CP_AB + 2) * stride + lane]
+    mdot = Z[CP_MDOT * stride + lane]
+
+    # ---- slosh accelerations and tank forces (coupling_core) --------------------------------
     for k in range(nt):
         w0 = W_TANK0 + WT_BLOCK * k
         d0 = DG_TANK0 + DT_BLOCK * k
@@ -935,21 +1102,18 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
                 diag[d0 + DT_UY] = 0.0
                 diag[d0 + DT_UZ] = 0.0
             continue
-        px = ws[w0 + WT_RHO]
-        py = ws[w0 + WT_RHO + 1]
-        pz = ws[w0 + WT_RHO + 2]
-        # g_app = g0 - a_b + rho x wd
-        gax = ws[w0 + WT_G0] - abx + (py * wdz - pz * wdy)
-        gay = ws[w0 + WT_G0 + 1] - aby + (pz * wdx - px * wdz)
-        gaz = ws[w0 + WT_G0 + 2] - abz + (px * wdy - py * wdx)
-        ydd = ws[w0 + WT_A0] + ws[w0 + WT_N] * gay + ws[w0 + WT_N + 1] * gaz
-        zdd = ws[w0 + WT_A0 + 1] + ws[w0 + WT_N + 2] * gay + ws[w0 + WT_N + 3] * gaz
-        xdd = ws[w0 + WT_X0] + ws[w0 + WT_C] * ydd + ws[w0 + WT_C + 1] * zdd
+        c0 = CT_BLOCK * k
+        ydd = ZT[(c0 + CT_ACC) * stride + lane]
+        zdd = ZT[(c0 + CT_ACC + 1) * stride + lane]
         ds[b + T_Y] = s[b + T_YD]
         ds[b + T_Z] = s[b + T_ZD]
         ds[b + T_YD] = ydd
         ds[b + T_ZD] = zdd
         if full:
+            xdd = ZT[(c0 + CT_ACC + 2) * stride + lane]
+            gax = ZT[(c0 + CT_GAPP) * stride + lane]
+            gay = ZT[(c0 + CT_GAPP + 1) * stride + lane]
+            gaz = ZT[(c0 + CT_GAPP + 2) * stride + lane]
             diag[d0 + DT_FX] = ms * (gax - xdd)
             diag[d0 + DT_FY] = ms * (gay - ydd)
             diag[d0 + DT_FZ] = ms * (gaz - zdd)
@@ -957,58 +1121,112 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
             diag[d0 + DT_UZ] = gaz
 
     # ---- translation, rotation, actuators -----------------------------------------------------
+    c11 = Z[CP_DCM * stride + lane]
+    c12 = Z[(CP_DCM + 1) * stride + lane]
+    c13 = Z[(CP_DCM + 2) * stride + lane]
+    c21 = Z[(CP_DCM + 3) * stride + lane]
+    c22 = Z[(CP_DCM + 4) * stride + lane]
+    c23 = Z[(CP_DCM + 5) * stride + lane]
+    c31 = Z[(CP_DCM + 6) * stride + lane]
+    c32 = Z[(CP_DCM + 7) * stride + lane]
+    c33 = Z[(CP_DCM + 8) * stride + lane]
     ds[POS] = vx
     ds[POS + 1] = vy
     ds[POS + 2] = vz
-    if vmass:  # (VM2): the c.m. moves through the structure at cdot along body x
+    if Z[CP_VMASS * stride + lane] != 0.0:  # (VM2): the c.m. moves through the structure at cdot along body x
+        cdx = Z[CP_CDX * stride + lane]
         ds[POS] = vx + c11 * cdx
         ds[POS + 1] = vy + c21 * cdx
         ds[POS + 2] = vz + c31 * cdx
-    ds[VEL] = c11 * abx + c12 * aby + c13 * abz + gx
-    ds[VEL + 1] = c21 * abx + c22 * aby + c23 * abz + gy
-    ds[VEL + 2] = c31 * abx + c32 * aby + c33 * abz + gz
+    ds[VEL] = c11 * abx + c12 * aby + c13 * abz + Z[CP_G * stride + lane]
+    ds[VEL + 1] = c21 * abx + c22 * aby + c23 * abz + Z[(CP_G + 1) * stride + lane]
+    ds[VEL + 2] = c31 * abx + c32 * aby + c33 * abz + Z[(CP_G + 2) * stride + lane]
     dq0, dq1, dq2, dq3 = quat_derivative(q0, q1, q2, q3, wx, wy, wz, 1.0)
     ds[QUAT] = dq0
     ds[QUAT + 1] = dq1
     ds[QUAT + 2] = dq2
     ds[QUAT + 3] = dq3
-    ds[RATE] = wdx
-    ds[RATE + 1] = wdy
-    ds[RATE + 2] = wdz
-    ds[GIMBAL_PITCH], ds[GIMBAL_YAW], ds[ROLL_TORQUE] = actuator_rates(P, cmd_p, cmd_y, cmd_r, dlp, dly, trl)
+    ds[RATE] = Z[CP_WD * stride + lane]
+    ds[RATE + 1] = Z[(CP_WD + 1) * stride + lane]
+    ds[RATE + 2] = Z[(CP_WD + 2) * stride + lane]
+    ds[GIMBAL_PITCH], ds[GIMBAL_YAW], ds[ROLL_TORQUE] = actuator_rates(
+        P, cmd_p, cmd_y, cmd_r, s[GIMBAL_PITCH], s[GIMBAL_YAW], s[ROLL_TORQUE])
 
-    diag[DG_BAD_TANK] = bad_tank
-    if not full:
-        return
-    diag[DG_ALT] = alt
-    diag[DG_SPEED_REL] = math.sqrt((vx + we * ry) ** 2 + (vy - we * rx) ** 2 + vz * vz)
-    diag[DG_SPEED_INERTIAL] = math.sqrt(vx * vx + vy * vy + vz * vz)
-    diag[DG_QBAR] = qbar
-    diag[DG_MACH] = mach
-    diag[DG_ALPHA] = alpha
-    diag[DG_BETA] = beta
-    diag[DG_MASS] = m_r + ms_tot
-    diag[DG_XCG] = xcg
-    diag[DG_IXX] = ixx
-    diag[DG_IYY] = iyy
-    diag[DG_IZZ] = izz
-    diag[DG_TEMP] = temp
-    diag[DG_PRES] = p_amb
-    diag[DG_RHO] = rho
-    diag[DG_SOS] = a_snd
-    diag[DG_AIRSPEED] = vm
-    diag[DG_AERO_FX] = fax
-    diag[DG_AERO_FY] = fay
-    diag[DG_AERO_FZ] = faz
-    diag[DG_AERO_L] = mal
-    diag[DG_AERO_M] = mam
-    diag[DG_AERO_N] = man
-    diag[DG_THRUST] = thrust
-    diag[DG_GBAR] = gbar_qs
-    diag[DG_CA] = ca
-    diag[DG_CNA] = cna
-    diag[DG_XCP] = xcp
-    diag[DG_SLAT] = sl
-    diag[DG_CLAT] = cl
-    diag[DG_MDOT] = mdot
-    diag[DG_RIGID_MASS] = m_r
+    diag[DG_BAD_TANK] = Z[CP_BAD * stride + lane]
+
+
+@kernel(refcount=False)
+def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds, diag, ws, mode=RHS_FULL):
+    """ds = f(t, s) for one vehicle; fills ``diag`` (DG_*, DT_*) as a by-product.
+
+    model: slosh model id (``delta_sim.slosh.models``) or MODEL_NONE; t: time, s; s: state;
+    P (NP,), TP (T, NTP), TT (T, rows, SHAPE_TABLE) (the modal tables of shaped tanks), aero
+    (NA, 4), thr (NT, 2), wind (NW, 3): parameter arrays (delta_sim.kernel_interface);
+    cmd_p, cmd_y (rad), cmd_r (N m): the flight computer's held commands; ws: workspace
+    (length :func:`ws_size`, zeros before the first call).
+
+    mode RHS_STAGE (the propagator's RK4 stages) computes the same ``ds`` but leaves the
+    diagnostics (DG_* except DG_BAD_TANK, and the per-tank DT_*) alone, and reuses the tank fills and rigid-body mass properties of the
+    previous call on this ``ws`` when every tank's liquid mass is bitwise the same (they are
+    functions of those masses alone; RK4's second and third stages usually agree, since the
+    mass flow depends on time only); likewise the throttle and its slope when t is bitwise the
+    same, and the variable-mass rates (cdot, I_dot, the drain station, qdot) when both keys
+    hit (tests/test_rhs_memo.py). RHS_FULL always recomputes them and fills ``diag``.
+
+    Three parts: :func:`rhs_head` (environment, mass properties, forces, the tanks' slosh
+    parameters), :func:`coupling_core` (the Eq 21 system) and :func:`rhs_tail` (``ds``),
+    exchanging values through the last :func:`coupling_size` entries of ``ws`` (one lane,
+    stride 1). :func:`vehicle_rhs_lanes` runs the same three on a batch, the core across the
+    lanes.
+
+    Compiled without numba's reference counting (``_nrt=False``): it allocates nothing,
+    and the per-call increments of its nine array arguments' reference counts (atomic
+    operations) were ~20 % of the flight's time.
+    """
+    nt = int(P[P_N_TANKS])
+    full = mode != RHS_STAGE
+    o = W_TANK0 + WT_BLOCK * nt + WM_BLOCK
+    Z = ws[o:o + CP_SIZE]
+    ZT = ws[o + CP_SIZE:]
+    rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, 0, 1)
+    coupling_core(model, Z, ZT, 1, 1, nt)
+    rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, 0, 1)
+
+
+@kernel(refcount=False)
+def vehicle_rhs_lanes(model, t, X, ns, nl, idx, P, TP, TT, aero, thr, wind, DISC, dX, diag, ws, Z, ZT):
+    """:func:`vehicle_rhs` (RHS_STAGE) of ``nl`` vehicles of a batch at one time ``t``.
+
+    Lane m is vehicle ``idx[m]`` of the batch arrays (P, TP, TT, aero, thr, wind, DISC, diag,
+    ws: one row per vehicle, as :func:`delta_sim.dynamics.propagate.propagate` takes them),
+    with its state in ``X[m * ns:(m + 1) * ns]`` and its derivative written to the same
+    entries of ``dX``; the commands are the held ones in its DISC row. ``Z``, ``ZT``: the
+    coupled core's exchange for LANES lanes (``LANES * CP_SIZE`` and ``LANES * CT_BLOCK *
+    tanks``, two arrays: :func:`coupling_core`); every vehicle has the
+    same number of tanks. The head and the tail run one lane after another; the core runs
+    across the lanes, compiled once per slosh model so that LLVM vectorises it. Each lane's
+    ``dX`` is bit for bit :func:`vehicle_rhs`'s for that vehicle alone
+    (tests/test_batch_lanes.py)."""
+    nt = int(P[idx[0], P_N_TANKS])
+    for m in range(nl):
+        i = idx[m]
+        rhs_head(model, t, X[m * ns:(m + 1) * ns], P[i], TP[i], TT[i], aero[i], thr[i], wind[i], diag[i],
+                 ws[i], False, Z, ZT, m, LANES)
+    # the model a constant in each copy: its branches folded, the loops over the lanes vectorised
+    if model == BAUER:
+        coupling_core(BAUER, Z, ZT, nl, LANES, nt)
+    elif model == PENDULUM:
+        coupling_core(PENDULUM, Z, ZT, nl, LANES, nt)
+    elif model == BAUER_EQ20:
+        coupling_core(BAUER_EQ20, Z, ZT, nl, LANES, nt)
+    elif model == SPHERICAL:
+        coupling_core(SPHERICAL, Z, ZT, nl, LANES, nt)
+    elif model == SPRING:
+        coupling_core(SPRING, Z, ZT, nl, LANES, nt)
+    else:  # no slosh: the rigid body's system alone
+        coupling_core(model, Z, ZT, nl, LANES, nt)
+    for m in range(nl):
+        i = idx[m]
+        d = DISC[i]
+        rhs_tail(X[m * ns:(m + 1) * ns], P[i], TP[i], d[D_CMD_PITCH], d[D_CMD_YAW], d[D_CMD_ROLL],
+                 dX[m * ns:(m + 1) * ns], diag[i], ws[i], False, Z, ZT, m, LANES)
