@@ -17,13 +17,14 @@ and their ratio, for N = 1, 8, 16, 32, 64. The kernels are:
 * ``slosh_accel``: Bauer with split damping, divisions only;
 * ``geodetic_fast``: square roots and divisions;
 * ``us76``: a layer search and libm's ``log``/``exp``, which stay scalar (no SVML here);
-* ``eq21``: the RHS's Eq 21 block, two Bauer tanks' ``tank_forcing`` and ``tank_coupling_add``
-  and ``solve6_coupled``, one member at a time against blocks of LANES members (N = 16, 32,
-  64), with the sums in a flat scratch.
+* ``eq21``: the RHS's coupled core as the flight runs it (``coupling_core``: two Bauer tanks'
+  terms, the 6 x 6 solve, the slosh accelerations), one member at a time (stride 1, as
+  ``vehicle_rhs``) against blocks of LANES members (stride LANES, as ``vehicle_rhs_lanes``), N
+  = 16, 32, 64. (Until the eleventh pass it timed a copy of that block written for the probe.)
 
 A loop that is fed back into itself stands in for the RK4 stages' dependence. Results are in
 docs/vehicle.md section 8, "What a structure-of-arrays batch would buy" and, for ``eq21``,
-the tenth pass.
+the tenth and eleventh passes.
 """
 
 from __future__ import annotations
@@ -39,8 +40,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from delta_sim._jit import kernel  # noqa: E402
-from delta_sim.dynamics.vehicle_rhs import (  # noqa: E402
-    geodetic_fast, solve6_coupled, tank_coupling_add, tank_forcing)
+from delta_sim.dynamics.vehicle_rhs import coupling_core, geodetic_fast  # noqa: E402
+from delta_sim.kernel_interface import (  # noqa: E402
+    CP_A, CP_BSUM, CP_CDX, CP_SIZE, CP_VMASS, CP_W, CP_XCG, CT_ALPHA, CT_BLOCK, CT_GBAR, CT_MS, CT_OMEGA,
+    CT_RADIUS, CT_XS, CT_Y, CT_YD, CT_Z, CT_ZD, CT_ZR, CT_ZT, LANES)
 from delta_sim.environment.atmosphere import us76  # noqa: E402
 from delta_sim.slosh.models import BAUER, slosh_accel  # noqa: E402
 
@@ -109,150 +112,58 @@ def us76_soa(S, O, reps):
 
 #: members per lane block of the Eq 21 probe: a compile-time trip count, at least LLVM's
 #: threshold (16) below which it does not vectorise a loop of known trip count
-LANES = 16
 #: inputs per tank (ms, y, z, yd, zd, omega, gbar, zeta_r, zeta_t, alpha, radius, x_s) and of
 #: the rigid body (m_r, ixx, iyy, izz, wx, wy, wz, xcg, cdx, b0..b5) in the Eq 21 probe
 _NTK = 12
 _NRB = 15
+#: where each tank input goes in the core's exchange (TANK_COUPLING)
+_TANK_FIELDS = (CT_MS, CT_Y, CT_Z, CT_YD, CT_ZD, CT_OMEGA, CT_GBAR, CT_ZR, CT_ZT, CT_ALPHA, CT_RADIUS, CT_XS)
 
 
-@kernel(inline=True)
-def _eq21_member(model, S, i):
-    """Member i's body accelerations: the RHS's rigid-body terms, two tanks' Eq 21 terms, the
-    6 x 6 solve (inputs in column i of S: the tanks' then the rigid body's)."""
+@kernel(refcount=False)
+def eq21_aos(Z1, ZT1, reps):
+    """One member at a time: the production :func:`coupling_core` (Bauer, two tanks) on each
+    member's own exchange, stride 1, as :func:`vehicle_rhs` runs it."""
+    n = Z1.shape[0]
+    for _ in range(reps):
+        for i in range(n):
+            coupling_core(BAUER, Z1[i], ZT1[i], 1, 1, 2)
+
+
+@kernel(refcount=False)
+def eq21_soa(Z, ZT, nl, reps):
+    """Blocks of ``nl`` <= LANES members, the core across them (stride LANES), as
+    :func:`vehicle_rhs_lanes` runs it."""
+    for _ in range(reps):
+        for g in range(Z.shape[0]):
+            coupling_core(BAUER, Z[g], ZT[g], nl, LANES, 2)
+
+
+def _eq21_exchange(x: np.ndarray):
+    """The per-member exchanges (N, CP_SIZE), (N, 2 CT_BLOCK) of the eq21 inputs (k, N): what
+    :func:`rhs_head` writes (the rigid body's system, the rates, c.m. and cdot, each tank's
+    slosh parameters)."""
+    n = x.shape[1]
+    z1, zt1 = np.zeros((n, CP_SIZE)), np.zeros((n, 2 * CT_BLOCK))
     r = 2 * _NTK
-    o = 0.0
-    m_r = S[r, i]
-    a_rigid = (m_r, o, o, o, o, o, m_r, o, o, o, o, o, m_r, o, o, o, o, o, S[r + 1, i], o, o,
-               o, o, o, o, S[r + 2, i], o, o, o, o, o, o, S[r + 3, i])
-    A = a_rigid  # (numba builds a long tuple only into a name assigned once)
-    bv = (S[r + 9, i], S[r + 10, i], S[r + 11, i], S[r + 12, i], S[r + 13, i], S[r + 14, i])
+    a = np.zeros((n, 33))
+    a[:, 0] = a[:, 6] = a[:, 12] = x[r]  # m_r on the translation diagonal
+    a[:, 18], a[:, 25], a[:, 32] = x[r + 1], x[r + 2], x[r + 3]  # ixx, iyy, izz
+    z1[:, CP_A:CP_A + 33] = a
+    z1[:, CP_BSUM:CP_BSUM + 6] = x[r + 9:r + 15].T
+    z1[:, CP_W:CP_W + 3] = x[r + 4:r + 7].T
+    z1[:, CP_XCG], z1[:, CP_CDX], z1[:, CP_VMASS] = x[r + 7], x[r + 8], 1.0
     for k in range(2):
-        j = _NTK * k
-        ms = S[j, i]
-        if ms > 0.0:
-            y = S[j + 1, i]
-            z = S[j + 2, i]
-            a0y, a0z, x0a, n11, n12, n21, n22, cy, cz, px, g0x, g0y, g0z = tank_forcing(
-                model, y, z, S[j + 3, i], S[j + 4, i], S[j + 5, i], S[j + 6, i], S[j + 7, i], S[j + 8, i],
-                S[j + 9, i], S[j + 10, i], S[j + 11, i], S[r + 7, i], S[r + 4, i], S[r + 5, i], S[r + 6, i],
-                S[r + 8, i], True)
-            A, bv = tank_coupling_add(A, bv, ms, px, y, z, g0x, g0y, g0z, a0y, a0z, x0a, n11, n12, n21,
-                                      n22, cy, cz)
-    return solve6_coupled(A, bv)
+        for j, f in enumerate(_TANK_FIELDS):
+            zt1[:, k * CT_BLOCK + f] = x[_NTK * k + j]
+    return z1, zt1
 
 
-@kernel(refcount=False)
-def eq21_aos(S, O, reps):
-    """One member at a time (the RHS's order); S (inputs, n) read column by column."""
-    n = S.shape[1]
-    for _ in range(reps):
-        for i in range(n):
-            O[0, i], O[1, i], O[2, i], O[3, i], O[4, i], O[5, i] = _eq21_member(BAUER, S, i)
-        for i in range(n):
-            S[1, i] += 1e-15 * O[0, i]
+def _blocked(z1: np.ndarray) -> np.ndarray:
+    """(N, F) per member -> (N / LANES, F * LANES): entry f of lane m at f * LANES + m."""
+    n, f = z1.shape
+    return np.ascontiguousarray(z1.reshape(n // LANES, LANES, f).transpose(0, 2, 1).reshape(n // LANES, f * LANES))
 
-
-@kernel(inline=True)
-def _sums_at(Z, m):
-    """Member m's A (33 entries, solve6_coupled's order) and b (6) from the flat scratch."""
-    a = (Z[0 * LANES + m], Z[1 * LANES + m], Z[2 * LANES + m], Z[3 * LANES + m], Z[4 * LANES + m],
-         Z[5 * LANES + m], Z[6 * LANES + m], Z[7 * LANES + m], Z[8 * LANES + m], Z[9 * LANES + m],
-         Z[10 * LANES + m], Z[11 * LANES + m], Z[12 * LANES + m], Z[13 * LANES + m],
-         Z[14 * LANES + m], Z[15 * LANES + m], Z[16 * LANES + m], Z[17 * LANES + m],
-         Z[18 * LANES + m], Z[19 * LANES + m], Z[20 * LANES + m], Z[21 * LANES + m],
-         Z[22 * LANES + m], Z[23 * LANES + m], Z[24 * LANES + m], Z[25 * LANES + m],
-         Z[26 * LANES + m], Z[27 * LANES + m], Z[28 * LANES + m], Z[29 * LANES + m],
-         Z[30 * LANES + m], Z[31 * LANES + m], Z[32 * LANES + m])
-    b = (Z[33 * LANES + m], Z[34 * LANES + m], Z[35 * LANES + m], Z[36 * LANES + m],
-         Z[37 * LANES + m], Z[38 * LANES + m])
-    return a, b
-
-
-@kernel(inline=True)
-def _store_sums(Z, m, a, b):
-    """Member m's A and b into the flat scratch (each written out: a loop over them inside the
-    loop over members would keep LLVM from vectorising that loop)."""
-    Z[0 * LANES + m] = a[0]
-    Z[1 * LANES + m] = a[1]
-    Z[2 * LANES + m] = a[2]
-    Z[3 * LANES + m] = a[3]
-    Z[4 * LANES + m] = a[4]
-    Z[5 * LANES + m] = a[5]
-    Z[6 * LANES + m] = a[6]
-    Z[7 * LANES + m] = a[7]
-    Z[8 * LANES + m] = a[8]
-    Z[9 * LANES + m] = a[9]
-    Z[10 * LANES + m] = a[10]
-    Z[11 * LANES + m] = a[11]
-    Z[12 * LANES + m] = a[12]
-    Z[13 * LANES + m] = a[13]
-    Z[14 * LANES + m] = a[14]
-    Z[15 * LANES + m] = a[15]
-    Z[16 * LANES + m] = a[16]
-    Z[17 * LANES + m] = a[17]
-    Z[18 * LANES + m] = a[18]
-    Z[19 * LANES + m] = a[19]
-    Z[20 * LANES + m] = a[20]
-    Z[21 * LANES + m] = a[21]
-    Z[22 * LANES + m] = a[22]
-    Z[23 * LANES + m] = a[23]
-    Z[24 * LANES + m] = a[24]
-    Z[25 * LANES + m] = a[25]
-    Z[26 * LANES + m] = a[26]
-    Z[27 * LANES + m] = a[27]
-    Z[28 * LANES + m] = a[28]
-    Z[29 * LANES + m] = a[29]
-    Z[30 * LANES + m] = a[30]
-    Z[31 * LANES + m] = a[31]
-    Z[32 * LANES + m] = a[32]
-    Z[33 * LANES + m] = b[0]
-    Z[34 * LANES + m] = b[1]
-    Z[35 * LANES + m] = b[2]
-    Z[36 * LANES + m] = b[3]
-    Z[37 * LANES + m] = b[4]
-    Z[38 * LANES + m] = b[5]
-
-
-@kernel(refcount=False)
-def eq21_soa(S, O, Z, reps):
-    """Blocks of LANES members, each step of the block over all of them before the next: the
-    rigid-body rows, each tank's terms, the solve, with the sums in the flat scratch ``Z``
-    (39 * LANES) whose rows are LANES apart (rows of a 2-D array are a run-time stride apart,
-    and LLVM would need a run-time alias check for each pair of the 39 rows written)."""
-    n = S.shape[1]
-    r = 2 * _NTK
-    o = 0.0
-    for _ in range(reps):
-        for g in range(0, n, LANES):
-            for m in range(LANES):
-                i = g + m
-                m_r = S[r, i]
-                _store_sums(Z, m, (m_r, o, o, o, o, o, m_r, o, o, o, o, o, m_r, o, o, o, o, o, S[r + 1, i],
-                                   o, o, o, o, o, o, S[r + 2, i], o, o, o, o, o, o, S[r + 3, i]),
-                            (S[r + 9, i], S[r + 10, i], S[r + 11, i], S[r + 12, i], S[r + 13, i], S[r + 14, i]))
-            for k in range(2):
-                j = _NTK * k
-                for m in range(LANES):
-                    i = g + m
-                    ms = S[j, i]
-                    if ms > 0.0:
-                        y = S[j + 1, i]
-                        z = S[j + 2, i]
-                        a0y, a0z, x0a, n11, n12, n21, n22, cy, cz, px, g0x, g0y, g0z = tank_forcing(
-                            BAUER, y, z, S[j + 3, i], S[j + 4, i], S[j + 5, i], S[j + 6, i], S[j + 7, i],
-                            S[j + 8, i], S[j + 9, i], S[j + 10, i], S[j + 11, i], S[r + 7, i], S[r + 4, i],
-                            S[r + 5, i], S[r + 6, i], S[r + 8, i], True)
-                        a_in, b_in = _sums_at(Z, m)
-                        a_out, b_out = tank_coupling_add(a_in, b_in, ms, px, y, z, g0x, g0y, g0z, a0y,
-                                                         a0z, x0a, n11, n12, n21, n22, cy, cz)
-                        _store_sums(Z, m, a_out, b_out)
-            for m in range(LANES):
-                a_all, b_all = _sums_at(Z, m)
-                i = g + m
-                O[0, i], O[1, i], O[2, i], O[3, i], O[4, i], O[5, i] = solve6_coupled(a_all, b_all)
-        for i in range(n):
-            S[1, i] += 1e-15 * O[0, i]
 
 def _inputs(name: str, n: int, rng) -> np.ndarray:
     """(k, n): input k of member i in column i."""
@@ -316,24 +227,24 @@ def main(argv=None) -> int:
 
 
 def _eq21(reps_total: int) -> None:
-    """The Eq 21 block (two Bauer tanks' terms and the 6 x 6 solve) in blocks of LANES."""
+    """The production coupled core (two Bauer tanks' terms, the 6 x 6 solve, the slosh
+    accelerations) one member at a time against blocks of LANES."""
     for n in (LANES, 2 * LANES, 4 * LANES):
-        x = _inputs("eq21", n, np.random.default_rng(1))
-        o_aos, o_soa, z = np.zeros((6, n)), np.zeros((6, n)), np.zeros(39 * LANES)
-        eq21_aos(x.copy(), o_aos, 1)
-        eq21_soa(x.copy(), o_soa, z, 1)
-        same = np.array_equal(o_aos, o_soa)
-        worst = float(np.max(np.abs(o_aos - o_soa) / np.maximum(np.abs(o_aos), 1e-300)))
+        z1, zt1 = _eq21_exchange(_inputs("eq21", n, np.random.default_rng(1)))
+        zb, ztb = _blocked(z1), _blocked(zt1)
+        eq21_aos(z1, zt1, 1)
+        eq21_soa(zb, ztb, LANES, 1)
+        same = np.array_equal(_blocked(z1), zb) and np.array_equal(_blocked(zt1), ztb)
         reps = max(reps_total // (10 * n), 1)
         best = {}
-        for label, run in (("aos", lambda: eq21_aos(x, o_aos, reps)), ("soa", lambda: eq21_soa(x, o_soa, z, reps))):
+        for label, run in (("aos", lambda: eq21_aos(z1, zt1, reps)), ("soa", lambda: eq21_soa(zb, ztb, LANES, reps))):
             ts = []
             for _ in range(5):
                 t0 = time.perf_counter()
                 run()
                 ts.append(time.perf_counter() - t0)
             best[label] = min(ts) / (reps * n) * 1e9
-        agree = "bit-identical" if same else f"differ by up to {worst:.1e} relative"
+        agree = "bit-identical" if same else "NOT bit-identical"
         print(f"{'eq21':14s} N = {n:2d}: ns per member-evaluation  one member at a time {best['aos']:6.2f}"
               f"  blocks of {LANES} {best['soa']:6.2f}  ratio {best['aos'] / best['soa']:.2f}  ({agree})")
     asm = "".join(eq21_soa.inspect_asm().values())

@@ -246,6 +246,8 @@ class _FuseMultiplyAdd(ast.NodeTransformer):
         return node
 
     def visit_AugAssign(self, node):
+        # (of the index as written: the calls this rule puts into it, x[o + 2 * s], are pure)
+        pure = not any(isinstance(n, (ast.Call, ast.NamedExpr, ast.Await)) for n in ast.walk(node.target))
         self.generic_visit(node)
         if not (isinstance(node.op, (ast.Add, ast.Sub)) and self._product(node.value)):
             return node
@@ -254,8 +256,7 @@ class _FuseMultiplyAdd(ast.NodeTransformer):
         if isinstance(t, ast.Name):  # t += a * b: in place for an array, as += is
             load = ast.copy_location(ast.Name(t.id, ast.Load()), t)
             name = "_delta_sim_fma_into" if add else "_delta_sim_fnma_into"
-        elif isinstance(t, ast.Subscript) and not any(isinstance(n, (ast.Call, ast.NamedExpr, ast.Await))
-                                                      for n in ast.walk(t)):
+        elif isinstance(t, ast.Subscript) and pure:
             # x[i] += a * b -> x[i] = fma(a, b, x[i]): the index is evaluated twice, so only an
             # index without calls (no side effect)
             load = ast.copy_location(ast.Subscript(t.value, t.slice, ast.Load()), t)

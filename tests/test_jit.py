@@ -203,6 +203,12 @@ def _in_place(x, a, b):
 
 
 @kernel
+def _indexed(x, o, s, a, b):
+    x[o + 2 * s] += a * b
+    x[o + 3 * s] -= a * b
+
+
+@kernel
 def _unsigned(i, x, c):
     return c - i * x, i * x - c
 
@@ -221,6 +227,12 @@ def test_the_rewrite_keeps_what_the_operators_meant():
     y = np.zeros(3)
     _in_place.py_func(y, np.ones(3), np.full(3, 2.0))
     assert np.array_equal(y, [2.0, 2.0, 2.0])
+    # an element accumulated with += or -= rounds once, whatever arithmetic its index holds
+    # (the rule's own calls in the index, o + 2 * s, are no side effect to keep it as written)
+    for run in (_indexed, _indexed.py_func):
+        x = np.array([0.0, 0.0, -1.0, 1.0])
+        run(x, 0, 1, 0.1, 10.0)
+        assert x[2] == _once(0.1, 10.0, -1.0) == 2.0 ** -54 and x[3] == _once(-0.1, 10.0, 1.0), run
     # an unsigned operand is converted before it is negated: c - i x and i x - c as written
     for i in (np.uint64(1), np.uint8(1)):
         assert _unsigned(i, 3.0, 10.0) == (7.0, -7.0)

@@ -109,7 +109,7 @@ from delta_sim.kernel_interface import (
     WT_GBAR, WT_H, WT_I0, WT_IN_BARREL, WT_LENGTH, WT_M0, WT_MKEY, WT_MS, WT_OMEGA, WT_SEG, WT_SURF_R,
     WT_TH, WT_X0POS, WT_XS, WT_ZR, WT_ZT, W_TANK0, coupling_size, diag_size, ws_size,
 )
-from delta_sim.slosh.models import BAUER, BAUER_EQ20, PENDULUM, SPHERICAL, SPRING, slosh_accel, slosh_axial, sphere_s2
+from delta_sim.slosh.models import BAUER, BAUER_EQ20, PENDULUM, SPHERICAL, slosh_accel, slosh_axial, sphere_s2
 from delta_sim.vehicle.aero import aero_coefficients_from
 from delta_sim.vehicle.mass_properties import (
     GBAR_MIN, shaped_bracket, shaped_fill_at, shaped_rates_at, slosh_frequency, smooth_wall_zeta_fast,
@@ -397,19 +397,18 @@ def tank_forcing(model, y, z, yd, zd, om, gb, zr, zt, al, a_t, x_s, xcg, wx, wy,
 
 
 @kernel(inline=True)
-def tank_coupling_add(A, bv, ms, px, py, pz, g0x, g0y, g0z, a0y, a0z, x0a, n11, n12, n21, n22, cy, cz):
-    """``(A, b)`` of the 6 x 6 system plus one tank's terms (module docstring): ``F_k = m_k (S_k
-    g_app - r0_k)`` with ``g_app = g0 - a_b + rho x wd``, ``S = I - R``, ``K = [rho x]``::
+def tank_coupling_add(Z, m, stride, ms, px, py, pz, g0x, g0y, g0z, a0y, a0z, x0a, n11, n12, n21, n22, cy, cz):
+    """Add one tank's terms to the 6 x 6 system in lane ``m`` of the exchange ``Z`` (COUPLING's
+    ``a``, the 33 entries in :func:`solve6_coupled`'s order, and ``bsum``; lanes ``stride``
+    apart), in place (module docstring): ``F_k = m_k (S_k g_app - r0_k)`` with ``g_app = g0 -
+    a_b + rho x wd``, ``S = I - R``, ``K = [rho x]``::
 
         A11 += m S,  A12 -= m S K,  A21 += m K S,  A22 -= m K S K,  b1 += m f,  b2 += m K f
 
-    with ``f = S g0 - r0``. ``A``: the 33 entries in :func:`solve6_coupled`'s order, ``bv`` the 6;
-    ``ms``: the slosh mass; ``(px, py, pz)``: rho; the rest from :func:`tank_forcing`. Tuples in
-    and out, so that numba inlines it (its inliner refuses a ~60-argument call).
+    with ``f = S g0 - r0``. ``ms``: the slosh mass; ``(px, py, pz)``: rho; the rest from
+    :func:`tank_forcing`. (In place rather than 39-element tuples in and out: numba's inlining
+    and typing of the tuples were most of the batch kernel's compilation.)
     """
-    (a00, a01, a02, a03, a04, a05, a11, a12, a13, a14, a15, a21, a22, a23, a24, a25, a31, a32, a33,
-     a34, a35, a40, a41, a42, a43, a44, a45, a50, a51, a52, a53, a54, a55) = A
-    b0, b1, b2, b3, b4, b5 = bv
     # rho_ddot = r0 + R g_app ; R = [[0, cy n11 + cz n21, cy n12 + cz n22], [0, n11, n12], [0, n21, n22]]
     r01 = a0y
     r02 = a0z
@@ -455,52 +454,50 @@ def tank_coupling_add(A, bv, ms, px, py, pz, g0x, g0y, g0z, a0y, a0z, x0a, n11, 
     ksk20 = -py * sk00 + px * sk10
     ksk21 = -py * sk01 + px * sk11
     ksk22 = -py * sk02 + px * sk12
-    # A11 += m S ; A12 -= m S K ; A21 += m K S ; A22 -= m K S K ; b1 += m f ; b2 += m K f, into
-    # new names for the tuples returned
-    na00 = a00 + ms * s00
-    na01 = a01 + ms * s01
-    na02 = a02 + ms * s02
-    na11 = a11 + ms * s11
-    na12 = a12 + ms * s12
-    na21 = a21 + ms * s21
-    na22 = a22 + ms * s22
-    na03 = a03 - ms * sk00
-    na04 = a04 - ms * sk01
-    na05 = a05 - ms * sk02
-    na13 = a13 - ms * sk10
-    na14 = a14 - ms * sk11
-    na15 = a15 - ms * sk12
-    na23 = a23 - ms * sk20
-    na24 = a24 - ms * sk21
-    na25 = a25 - ms * sk22
+    # A11 += m S ; A12 -= m S K ; A21 += m K S ; A22 -= m K S K (entry: its index in solve6_coupled's order)
+    o = CP_A * stride + m
+    Z[o] += ms * s00  # a00
+    Z[o + stride] += ms * s01  # a01
+    Z[o + 2 * stride] += ms * s02  # a02
+    Z[o + 6 * stride] += ms * s11  # a11
+    Z[o + 7 * stride] += ms * s12  # a12
+    Z[o + 11 * stride] += ms * s21  # a21
+    Z[o + 12 * stride] += ms * s22  # a22
+    Z[o + 3 * stride] -= ms * sk00  # a03
+    Z[o + 4 * stride] -= ms * sk01  # a04
+    Z[o + 5 * stride] -= ms * sk02  # a05
+    Z[o + 8 * stride] -= ms * sk10  # a13
+    Z[o + 9 * stride] -= ms * sk11  # a14
+    Z[o + 10 * stride] -= ms * sk12  # a15
+    Z[o + 13 * stride] -= ms * sk20  # a23
+    Z[o + 14 * stride] -= ms * sk21  # a24
+    Z[o + 15 * stride] -= ms * sk22  # a25
     # (K S)_00 = -pz S_10 + py S_20 = 0: S's first column is e_x
-    na31 = a31 + ms * ks01
-    na32 = a32 + ms * ks02
-    na40 = a40 + ms * ks10
-    na41 = a41 + ms * ks11
-    na42 = a42 + ms * ks12
-    na50 = a50 + ms * ks20
-    na51 = a51 + ms * ks21
-    na52 = a52 + ms * ks22
-    na33 = a33 - ms * ksk00
-    na34 = a34 - ms * ksk01
-    na35 = a35 - ms * ksk02
-    na43 = a43 - ms * ksk10
-    na44 = a44 - ms * ksk11
-    na45 = a45 - ms * ksk12
-    na53 = a53 - ms * ksk20
-    na54 = a54 - ms * ksk21
-    na55 = a55 - ms * ksk22
-    nb0 = b0 + ms * f0
-    nb1 = b1 + ms * f1
-    nb2 = b2 + ms * f2
-    nb3 = b3 + ms * (-pz * f1 + py * f2)
-    nb4 = b4 + ms * (pz * f0 - px * f2)
-    nb5 = b5 + ms * (-py * f0 + px * f1)
-    return ((na00, na01, na02, na03, na04, na05, na11, na12, na13, na14, na15, na21, na22, na23,
-             na24, na25, na31, na32, na33, na34, na35, na40, na41, na42, na43, na44, na45, na50,
-             na51, na52, na53, na54, na55),
-            (nb0, nb1, nb2, nb3, nb4, nb5))
+    Z[o + 16 * stride] += ms * ks01  # a31
+    Z[o + 17 * stride] += ms * ks02  # a32
+    Z[o + 21 * stride] += ms * ks10  # a40
+    Z[o + 22 * stride] += ms * ks11  # a41
+    Z[o + 23 * stride] += ms * ks12  # a42
+    Z[o + 27 * stride] += ms * ks20  # a50
+    Z[o + 28 * stride] += ms * ks21  # a51
+    Z[o + 29 * stride] += ms * ks22  # a52
+    Z[o + 18 * stride] -= ms * ksk00  # a33
+    Z[o + 19 * stride] -= ms * ksk01  # a34
+    Z[o + 20 * stride] -= ms * ksk02  # a35
+    Z[o + 24 * stride] -= ms * ksk10  # a43
+    Z[o + 25 * stride] -= ms * ksk11  # a44
+    Z[o + 26 * stride] -= ms * ksk12  # a45
+    Z[o + 30 * stride] -= ms * ksk20  # a53
+    Z[o + 31 * stride] -= ms * ksk21  # a54
+    Z[o + 32 * stride] -= ms * ksk22  # a55
+    # b1 += m f ; b2 += m K f
+    q = CP_BSUM * stride + m
+    Z[q] += ms * f0
+    Z[q + stride] += ms * f1
+    Z[q + 2 * stride] += ms * f2
+    Z[q + 3 * stride] += ms * (-pz * f1 + py * f2)
+    Z[q + 4 * stride] += ms * (pz * f0 - px * f2)
+    Z[q + 5 * stride] += ms * (-py * f0 + px * f1)
 
 
 @kernel(inline=True)
@@ -995,10 +992,8 @@ def coupling_core(model, Z, ZT, nl, stride, nt):
                     Z[CP_VMASS * stride + m] != 0.0)
                 if not math.isfinite(a0y + a0z + x0a + n11 + cy):
                     Z[CP_BAD * stride + m] = k + 1.0
-                a_in, b_in = load_system(Z, m, stride)
-                a_out, b_out = tank_coupling_add(a_in, b_in, ms, px, y, z, g0x, g0y, g0z, a0y, a0z, x0a, n11,
-                                                 n12, n21, n22, cy, cz)
-                store_system(Z, m, stride, a_out, b_out)
+                tank_coupling_add(Z, m, stride, ms, px, y, z, g0x, g0y, g0z, a0y, a0z, x0a, n11, n12, n21, n22,
+                                  cy, cz)
                 zk[CT_RHO * stride + m] = px
                 zk[CT_G0 * stride + m] = g0x
                 zk[(CT_G0 + 1) * stride + m] = g0y
@@ -1212,18 +1207,14 @@ def vehicle_rhs_lanes(model, t, X, ns, nl, idx, P, TP, TT, aero, thr, wind, DISC
         i = idx[m]
         rhs_head(model, t, X[m * ns:(m + 1) * ns], P[i], TP[i], TT[i], aero[i], thr[i], wind[i], diag[i],
                  ws[i], False, Z, ZT, m, LANES)
-    # the model a constant in each copy: its branches folded, the loops over the lanes vectorised
+    # the model a constant in a copy: its branches folded, the loops over the lanes vectorised
+    # (the campaign's pair, Bauer and the pendulum; the other models' tank terms one lane at a
+    # time, their solve still across the lanes: each copy costs ~8 s of a cold compilation)
     if model == BAUER:
         coupling_core(BAUER, Z, ZT, nl, LANES, nt)
     elif model == PENDULUM:
         coupling_core(PENDULUM, Z, ZT, nl, LANES, nt)
-    elif model == BAUER_EQ20:
-        coupling_core(BAUER_EQ20, Z, ZT, nl, LANES, nt)
-    elif model == SPHERICAL:
-        coupling_core(SPHERICAL, Z, ZT, nl, LANES, nt)
-    elif model == SPRING:
-        coupling_core(SPRING, Z, ZT, nl, LANES, nt)
-    else:  # no slosh: the rigid body's system alone
+    else:
         coupling_core(model, Z, ZT, nl, LANES, nt)
     for m in range(nl):
         i = idx[m]
