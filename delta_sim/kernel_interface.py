@@ -658,32 +658,21 @@ WM_BLOCK = MEMO.size
 #: over the lanes (benchmarks/probe_soa.py; docs/vehicle.md section 8, eleventh pass)
 LANES = 16
 COUPLING = Record("the coupled core's exchange: the rigid body's part", [
-    # in: the rigid body (rhs_head)
-    Field("mr", "kg", "rigid mass"), Field("ixx", "kg m^2", "rigid roll inertia"),
-    Field("iyy", "kg m^2", "rigid pitch inertia"), Field("izz", "kg m^2", "rigid yaw inertia"),
-    Field("nxy", "kg m^2", "-I_xy"), Field("nyz", "kg m^2", "-I_yz"), Field("nzx", "kg m^2", "-I_zx"),
-    Field("b", "N, N m", "the rigid body's force and moment: the 6 x 6 system's right-hand side", 6),
+    # in (rhs_head): what the tanks' terms need of the rigid body
     Field("xcg", "m", "rigid c.m. station"), Field("w", "rad/s", "body rates", 3),
     Field("cdx", "m/s", "cdot (0 without the variable-mass terms)"),
     Field("vmass", "flag", "the variable-mass terms are on"),
     # in: for rhs_tail only
     Field("dcm", "1", "body -> ECI rotation, row-major", 9), Field("g", "m/s^2", "gravity, ECI", 3),
     Field("mdot", "kg/s", "propellant flow"),
-    # the 6 x 6 system, summed over the tanks, and its solution
+    # the 6 x 6 system: the rigid body's terms (rhs_head), each tank's added (coupling_core);
+    # its solution
     Field("a", "kg, kg m, kg m^2", "the 33 entries of the coupled mass matrix (solve6_coupled's order)", 33),
-    Field("bsum", "N, N m", "its right-hand side", 6),
+    Field("bsum", "N, N m", "its right-hand side: forces and moments", 6),
     Field("ab", "m/s^2", "the rigid body's specific-force acceleration, body axes", 3),
     Field("wd", "rad/s^2", "its angular acceleration, body axes", 3),
     Field("bad", "count", "1 + the last tank whose kernels gave a non-finite value, 0 if none"),
 ])
-CP_MR = COUPLING.at("mr")
-CP_IXX = COUPLING.at("ixx")
-CP_IYY = COUPLING.at("iyy")
-CP_IZZ = COUPLING.at("izz")
-CP_NXY = COUPLING.at("nxy")
-CP_NYZ = COUPLING.at("nyz")
-CP_NZX = COUPLING.at("nzx")
-CP_B = COUPLING.at("b")
 CP_XCG = COUPLING.at("xcg")
 CP_W = COUPLING.at("w")
 CP_CDX = COUPLING.at("cdx")

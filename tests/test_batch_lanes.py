@@ -134,3 +134,21 @@ def test_the_lanes_rhs_is_the_rhs_of_each_vehicle(booster):
     empty = int(np.flatnonzero(idx == 4)[0]) * ns + TANK0
     assert np.all(dx[empty + 1:empty + TANK_BLOCK] == 0.0)
     assert np.any(dx[empty + TANK_BLOCK + 1:empty + 2 * TANK_BLOCK] != 0.0)  # the other tank sloshes
+
+
+def test_a_vehicle_found_at_its_end_is_marked_done_as_propagate_marks_it(booster):
+    # a running vehicle whose steps are all done (a state only an edit produces) ends DONE in
+    # either propagator, with nothing else changed (the batch's first version left it RUNNING,
+    # and a caller looping while any vehicle runs never returned)
+    batch = _batch(booster, "bauer", [0, 1, 2], [2.0] * 3)
+    alone = _batch(booster, "bauer", [1], [2.0])
+    for p in (batch, alone):
+        run_prepared(p)
+        assert np.all(p.status == _prop.DONE)
+    before = batch.X.copy(), batch.n_rec.copy()
+    batch.status[1] = _prop.RUNNING
+    alone.status[0] = _prop.RUNNING
+    batch.run(10)
+    alone.run(10)
+    assert batch.status[1] == alone.status[0] == _prop.DONE
+    assert np.array_equal(batch.X, before[0]) and np.array_equal(batch.n_rec, before[1])

@@ -430,6 +430,18 @@ def _leave(m, nl, ns, step, X, n_done, idx, lanes):
     return last
 
 
+@kernel(inline=True)
+def _alone(i, n_chunk, model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last, P, TP, TT, aero, thr,
+           wind, pitch, man, ap_t, ap_m, dt, ap_every, rec_every, rec, n_rec, ws, diag, rk):
+    """Vehicle i of the batch advanced by up to ``n_chunk`` steps by :func:`propagate` alone
+    (its rows of every array, as a batch of one)."""
+    propagate(model, X[i:i + 1], DISC[i:i + 1], status[i:i + 1], fail_code[i:i + 1], fail_t[i:i + 1],
+              n_done[i:i + 1], n_total[i:i + 1], h_last[i:i + 1], P[i:i + 1], TP[i:i + 1], TT[i:i + 1],
+              aero[i:i + 1], thr[i:i + 1], wind[i:i + 1], pitch[i:i + 1], man[i:i + 1], ap_t[i:i + 1],
+              ap_m[i:i + 1], dt, ap_every, rec_every, n_chunk, rec[i:i + 1], n_rec[i:i + 1], ws[i:i + 1],
+              diag[i:i + 1], rk)
+
+
 @kernel(refcount=False)
 def propagate_batch(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last,
                     P, TP, TT, aero, thr, wind, pitch, man, ap_t, ap_m,
@@ -441,13 +453,14 @@ def propagate_batch(model, X, DISC, status, fail_code, fail_t, n_done, n_total, 
     :func:`propagate` would leave it, bit for bit: its arithmetic is the same, only its order
     among the vehicles differs.
 
-    Up to LANES running vehicles at the same step (and with the same number of tanks) form a
-    block; the block takes its RK4 steps together, one :func:`vehicle_rhs_lanes` per stage
-    (the coupled core across the lanes), while each vehicle's flight computer, records and
-    checks run as in :func:`propagate`, one vehicle after another. A vehicle leaves the block
-    when its flight ends, and before a step that is not a whole ``dt`` (its last, or the one
-    its engine cut-off falls in): :func:`propagate` itself then takes it, alone, to the end of
-    this call, as it does the first sample of each flight.
+    Up to LANES running vehicles at the same step (and with the same number of tanks), in one
+    scan of the batch, form a block; the block takes its RK4 steps together, each stage's
+    evaluation one :func:`vehicle_rhs_lanes` (the coupled core across the lanes), while each
+    vehicle's flight computer, records and checks run as in :func:`propagate`, one vehicle
+    after another. A vehicle leaves the block when its flight ends, at the end of this call,
+    and before its last step or the one its engine cut-off falls in: :func:`propagate` itself
+    then takes it, alone, to the end of this call, as it does the first sample of each flight
+    (and a vehicle whose step differs from its block's).
     """
     n = X.shape[0]
     ns = X.shape[1]
@@ -456,11 +469,8 @@ def propagate_batch(model, X, DISC, status, fail_code, fail_t, n_done, n_total, 
     for i in range(n):
         stops[i] = min(n_done[i] + n_chunk, n_total[i])
         if status[i] == RUNNING and n_done[i] == 0 and n_rec[i] == 0:  # the first sample
-            propagate(model, X[i:i + 1], DISC[i:i + 1], status[i:i + 1], fail_code[i:i + 1], fail_t[i:i + 1],
-                      n_done[i:i + 1], n_total[i:i + 1], h_last[i:i + 1], P[i:i + 1], TP[i:i + 1], TT[i:i + 1],
-                      aero[i:i + 1], thr[i:i + 1], wind[i:i + 1], pitch[i:i + 1], man[i:i + 1], ap_t[i:i + 1],
-                      ap_m[i:i + 1], dt, ap_every, rec_every, zero, rec[i:i + 1], n_rec[i:i + 1], ws[i:i + 1],
-                      diag[i:i + 1], rk)
+            _alone(i, zero, model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last, P, TP, TT, aero, thr,
+                   wind, pitch, man, ap_t, ap_m, dt, ap_every, rec_every, rec, n_rec, ws, diag, rk)
     xb = lanes[0]
     xp = lanes[1]
     k1 = lanes[2]
@@ -482,20 +492,19 @@ def propagate_batch(model, X, DISC, status, fail_code, fail_t, n_done, n_total, 
         if nl < 2:
             continue
         step = n_done[idx[0]]
-        stop = stops[idx[0]]
         for m in range(nl):
             i = idx[m]
-            stop = min(stop, stops[i])
             for c in range(ns):
                 xb[m * ns + c] = X[i, c]
         given = False  # k1 holds every lane's first stage of this step
-        while step < stop and nl > 0:
+        while nl > 0:
             t = step * dt
-            # a step that is not a whole dt: the vehicle goes on alone
+            # the end of this call for the vehicle, or its last step (h_last long) or the one its
+            # cut-off falls in: it goes on alone (or stops here)
             m = 0
             while m < nl:
                 i = idx[m]
-                if step >= n_total[i] - 1 or DISC[i, D_T_CUT] < t + dt:
+                if step >= stops[i] or step >= n_total[i] - 1 or DISC[i, D_T_CUT] < t + dt:
                     nl = _leave(m, nl, ns, step, X, n_done, idx, lanes)
                 else:
                     m += 1
@@ -564,16 +573,10 @@ def propagate_batch(model, X, DISC, status, fail_code, fail_t, n_done, n_total, 
                         nl = _leave(m, nl, ns, step, X, n_done, idx, lanes)
                     else:
                         m += 1
-        for m in range(nl):
-            i = idx[m]
-            for c in range(ns):
-                X[i, c] = xb[m * ns + c]
-            n_done[i] = step
     # what the blocks left (a vehicle alone, a last step, a cut-off, another step count)
     for i in range(n):
-        if status[i] == RUNNING and n_done[i] < stops[i]:
-            propagate(model, X[i:i + 1], DISC[i:i + 1], status[i:i + 1], fail_code[i:i + 1], fail_t[i:i + 1],
-                      n_done[i:i + 1], n_total[i:i + 1], h_last[i:i + 1], P[i:i + 1], TP[i:i + 1], TT[i:i + 1],
-                      aero[i:i + 1], thr[i:i + 1], wind[i:i + 1], pitch[i:i + 1], man[i:i + 1], ap_t[i:i + 1],
-                      ap_m[i:i + 1], dt, ap_every, rec_every, stops[i] - n_done[i], rec[i:i + 1], n_rec[i:i + 1],
-                      ws[i:i + 1], diag[i:i + 1], rk)
+        if status[i] == RUNNING and n_done[i] >= n_total[i]:
+            status[i] = DONE  # (as propagate marks a vehicle it finds at its end)
+        elif status[i] == RUNNING and n_done[i] < stops[i]:
+            _alone(i, stops[i] - n_done[i], model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last, P,
+                   TP, TT, aero, thr, wind, pitch, man, ap_t, ap_m, dt, ap_every, rec_every, rec, n_rec, ws, diag, rk)
