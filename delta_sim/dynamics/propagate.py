@@ -278,6 +278,22 @@ def _nonfinite_cause(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, out, d
 
 
 @kernel(inline=True)
+def _record_sample(model, t, x, p, tp, tt, ae, th, wi, disc, out, dg, w, rec_i, n_rec, i):
+    """Vehicle i's recorded sample at ``(t, x)``, when its record ``rec_i`` has room: the RHS
+    (RHS_FULL, into ``out``: the next step's first stage) and the record's next column. Returns
+    ``(recorded, ground)``, ``ground`` when the last full evaluation's altitude is below
+    ``P_ALT_FLOOR`` after t = 1 s (LIM_GROUND)."""
+    r = n_rec[i]  # (an int64: a literal index would compile a second _record)
+    recorded = r < rec_i.shape[1]
+    if recorded:
+        vehicle_rhs(model, t, x, p, tp, tt, ae, th, wi, disc[D_CMD_PITCH], disc[D_CMD_YAW], disc[D_CMD_ROLL], out,
+                    dg, w, np.int64(RHS_FULL))
+        _record(t, x, disc, dg, rec_i, r)
+        n_rec[i] = r + 1
+    return recorded, dg[DG_ALT] < p[P_ALT_FLOOR] and t > 1.0
+
+
+@kernel(inline=True)
 def _stage_rhs(t, x, args, out):
     """:func:`vehicle_rhs` in the argument convention of :func:`delta_sim.integrate.rk4_step`
     (inlined: the compiled step calls the RHS directly)."""
@@ -304,7 +320,6 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
     n = X.shape[0]
     ns = X.shape[1]
     # the RHS mode as a run-time int64: one compiled RHS, not one per literal value
-    full = np.int64(RHS_FULL)
     stage = np.int64(RHS_STAGE)
     k1 = rk[0]
     k2 = rk[1]
@@ -337,12 +352,9 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
         k1_at = -1
         if n_done[i] == 0 and n_rec[i] == 0:
             flight_computer(0.0, x, p, pi, mi, ati, ami, disc)
-            vehicle_rhs(model, 0.0, x, p, tp, tt, ae, th, wi, disc[D_CMD_PITCH], disc[D_CMD_YAW],
-                        disc[D_CMD_ROLL], k1, dg, w, full)
-            # n_rec[i] is 0 here; an int64, where a literal 0 would compile a second _record
-            _record(0.0, x, disc, dg, rec[i], n_rec[i])
-            n_rec[i] = 1
-            k1_at = 0
+            recorded, _ = _record_sample(model, 0.0, x, p, tp, tt, ae, th, wi, disc, k1, dg, w, rec[i], n_rec, i)
+            if recorded:
+                k1_at = 0
         stop = min(n_done[i] + n_chunk, n_total[i])
         step = n_done[i]
         while step < stop:
@@ -382,15 +394,11 @@ def propagate(model, X, DISC, status, fail_code, fail_t, n_done, n_total, h_last
                 break
             last = step == n_total[i] or cut
             if step % rec_every == 0 or last:
-                r = n_rec[i]
-                if r < rec.shape[2]:
-                    vehicle_rhs(model, t_new, x, p, tp, tt, ae, th, wi, disc[D_CMD_PITCH], disc[D_CMD_YAW],
-                                disc[D_CMD_ROLL], k1, dg, w, full)
-                    _record(t_new, x, disc, dg, rec[i], r)
-                    n_rec[i] = r + 1
-                    if t_new == step * dt:  # t + h, and the next step's t = step dt, can differ in the last bit
-                        k1_at = step
-                if dg[DG_ALT] < p[P_ALT_FLOOR] and t_new > 1.0:
+                recorded, ground = _record_sample(model, t_new, x, p, tp, tt, ae, th, wi, disc, k1, dg, w, rec[i],
+                                                  n_rec, i)
+                if recorded and t_new == step * dt:  # t + h and the next step's t = step dt can differ in the last bit
+                    k1_at = step
+                if ground:
                     status[i] = LIMITS
                     fail_code[i] = LIM_GROUND
                     fail_t[i] = t_new
@@ -464,7 +472,6 @@ def propagate_batch(model, X, DISC, status, fail_code, fail_t, n_done, n_total, 
     """
     n = X.shape[0]
     ns = X.shape[1]
-    full = np.int64(RHS_FULL)
     zero = np.int64(0)
     for i in range(n):
         stops[i] = min(n_done[i] + n_chunk, n_total[i])
@@ -557,16 +564,10 @@ def propagate_batch(model, X, DISC, status, fail_code, fail_t, n_done, n_total, 
                 while m < nl:
                     i = idx[m]
                     o = m * ns
-                    r = n_rec[i]
-                    if r < rec.shape[2]:
-                        d = DISC[i]
-                        vehicle_rhs(model, t_new, xb[o:o + ns], P[i], TP[i], TT[i], aero[i], thr[i], wind[i],
-                                    d[D_CMD_PITCH], d[D_CMD_YAW], d[D_CMD_ROLL], k1[o:o + ns], diag[i], ws[i], full)
-                        _record(t_new, xb[o:o + ns], d, diag[i], rec[i], r)
-                        n_rec[i] = r + 1
-                    else:
-                        given = False
-                    if diag[i, DG_ALT] < P[i, P_ALT_FLOOR] and t_new > 1.0:
+                    recorded, ground = _record_sample(model, t_new, xb[o:o + ns], P[i], TP[i], TT[i], aero[i], thr[i],
+                                                      wind[i], DISC[i], k1[o:o + ns], diag[i], ws[i], rec[i], n_rec, i)
+                    given = given and recorded
+                    if ground:
                         status[i] = LIMITS
                         fail_code[i] = LIM_GROUND
                         fail_t[i] = t_new
