@@ -17,8 +17,8 @@ and their ratio, for N = 1, 8, 16, 32, 64. The kernels are:
 * ``slosh_accel``: Bauer with split damping, divisions only;
 * ``geodetic_fast``: square roots and divisions;
 * ``us76``: a layer search and libm's ``log``/``exp``, which stay scalar (no SVML here);
-* ``eq21``: the RHS's coupled core as the flight runs it (``coupling_core``: two Bauer tanks'
-  terms, the 6 x 6 solve, the slosh accelerations), one member at a time (stride 1, as
+* ``eq21``: the RHS's coupled core as the flight runs it (``coupling_tanks``: two Bauer tanks'
+  terms; ``coupling_solve``: the 6 x 6 solve, the slosh accelerations), one member at a time (stride 1, as
   ``vehicle_rhs``) against blocks of LANES members (stride LANES, as ``vehicle_rhs_lanes``), N
   = 16, 32, 64. (Until the eleventh pass it timed a copy of that block written for the probe.)
 
@@ -40,7 +40,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from delta_sim._jit import kernel  # noqa: E402
-from delta_sim.dynamics.vehicle_rhs import coupling_core, geodetic_fast  # noqa: E402
+from delta_sim.dynamics.vehicle_rhs import coupling_solve, coupling_tanks, geodetic_fast  # noqa: E402
 from delta_sim.kernel_interface import (  # noqa: E402
     CP_A, CP_BSUM, CP_CDX, CP_SIZE, CP_VMASS, CP_W, CP_XCG, CT_ALPHA, CT_BLOCK, CT_GBAR, CT_MS, CT_OMEGA,
     CT_RADIUS, CT_XS, CT_Y, CT_YD, CT_Z, CT_ZD, CT_ZR, CT_ZT, LANES)
@@ -122,12 +122,14 @@ _TANK_FIELDS = (CT_MS, CT_Y, CT_Z, CT_YD, CT_ZD, CT_OMEGA, CT_GBAR, CT_ZR, CT_ZT
 
 @kernel(refcount=False)
 def eq21_aos(Z1, ZT1, reps):
-    """One member at a time: the production :func:`coupling_core` (Bauer, two tanks) on each
-    member's own exchange, stride 1, as :func:`vehicle_rhs` runs it."""
+    """One member at a time: the production core (:func:`coupling_tanks`, Bauer, two tanks,
+    then :func:`coupling_solve`) on each member's own exchange, stride 1, as :func:`vehicle_rhs`
+    runs it."""
     n = Z1.shape[0]
     for _ in range(reps):
         for i in range(n):
-            coupling_core(BAUER, Z1[i], ZT1[i], 1, 1, 2)
+            coupling_tanks(BAUER, Z1[i], ZT1[i], 1, 1, 2)
+            coupling_solve(Z1[i], ZT1[i], 1, 1, 2)
 
 
 @kernel(refcount=False)
@@ -136,12 +138,13 @@ def eq21_soa(Z, ZT, nl, reps):
     :func:`vehicle_rhs_lanes` runs it."""
     for _ in range(reps):
         for g in range(Z.shape[0]):
-            coupling_core(BAUER, Z[g], ZT[g], nl, LANES, 2)
+            coupling_tanks(BAUER, Z[g], ZT[g], nl, LANES, 2)
+            coupling_solve(Z[g], ZT[g], nl, LANES, 2)
 
 
 def _eq21_exchange(x: np.ndarray):
     """The per-member exchanges (N, CP_SIZE), (N, 2 CT_BLOCK) of the eq21 inputs (k, N): what
-    :func:`rhs_head` writes (the rigid body's system, the rates, c.m. and cdot, each tank's
+    :func:`rhs_forces` and :func:`rhs_tanks` write (the rigid body's system, the rates, c.m. and cdot, each tank's
     slosh parameters)."""
     n = x.shape[1]
     z1, zt1 = np.zeros((n, CP_SIZE)), np.zeros((n, 2 * CT_BLOCK))

@@ -40,7 +40,7 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   (:func:`fused_source`) with those expressions turned into calls of the five helpers of
   :data:`FUSED`. numba compiles each to the ``llvm.fma`` intrinsic for fusable numbers (the
   operands converted to float64, then negated where the form needs it) and to its own
-  operations otherwise. In Python (a kernel's ``py_func``, which a few conversions call) they
+  operations otherwise (an index is left as written: numba indexes by integers alone). In Python (a kernel's ``py_func``, which a few conversions call) they
   round once in exact arithmetic, with IEEE's zeros, infinities and NaN, so the twin gives the
   compiled kernel's bits. numba calls them rather than inlining them (inlined by numba, the
   ~500 call sites cost ~5 s of a cold start); LLVM inlines the calls. An ``x[i] += a * b``
@@ -66,6 +66,18 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   still compiles it as a normal function. (numba's inliner refuses a call with ~40 scalar
   arguments: ``solve6_coupled`` takes its matrix and right-hand side as two tuples. Inlining
   ``tank_fill_rates`` was measured and made the flight 1.3 M instructions dearer.)
+* **Splicing.** An inline kernel called as a statement (``f(...)``, ``x = f(...)``,
+  ``a, b = f(...)``) by a kernel of the same module is spliced into the caller's source when
+  it is translated (:class:`_Splice`): the callee's arguments bound to its parameters in the
+  order of the call, its names renamed apart, its body, its return value assigned to the
+  call's target. numba then compiles one function, as if the callee had been written out
+  there, and its inliner is not involved: that inliner deep-copies each of the callee's blocks
+  with the callee's whole scope of variables, a cost of blocks x variables that was ~3.8 s of
+  a cold start for the RHS in parts (docs/vehicle.md section 8, twelfth pass). The semantics
+  are a call's (each argument evaluated once, before the body; the callee's locals its own;
+  its globals the same module's), and a callee that would need more (a return before its last
+  statement, keyword or default arguments, a scope of its own, a global the caller shadows
+  with a local) is left to numba's inliner, as is a call inside an expression.
 """
 
 from __future__ import annotations
@@ -245,8 +257,18 @@ class _FuseMultiplyAdd(ast.NodeTransformer):
             return self._call(name, node.right.left, node.right.right, node.left, node)
         return node
 
+    def visit_Subscript(self, node):
+        # an index is integer arithmetic (numba indexes by integers alone), which the helpers
+        # would compute as written: it stays as written, so that numba types and lowers no call
+        # for it (~270 of the RHS's multiply-adds were its exchange's indices, f * stride + m:
+        # ~1 s of its cold compilation). A call inside an index, int(a * b + c), may take
+        # floats: it is rewritten as anywhere else.
+        node.value = self.visit(node.value)
+        node.slice = _InIndex(self).visit(node.slice)
+        return node
+
     def visit_AugAssign(self, node):
-        # (of the index as written: the calls this rule puts into it, x[o + 2 * s], are pure)
+        # (its index is left as written: visit_Subscript)
         pure = not any(isinstance(n, (ast.Call, ast.NamedExpr, ast.Await)) for n in ast.walk(node.target))
         self.generic_visit(node)
         if not (isinstance(node.op, (ast.Add, ast.Sub)) and self._product(node.value)):
@@ -265,6 +287,118 @@ class _FuseMultiplyAdd(ast.NodeTransformer):
             return node
         call = self._call(name, node.value.left, node.value.right, load, node)
         return ast.copy_location(ast.Assign([t], call), node)
+
+
+class _InIndex(ast.NodeTransformer):
+    """An index's own arithmetic left as written; the calls and subscripts in it handed back to
+    :class:`_FuseMultiplyAdd` (``x[int(a * b + c)]``, ``x[y[i * n + j]]``)."""
+
+    def __init__(self, outer: _FuseMultiplyAdd):
+        self.outer = outer
+
+    def visit_Call(self, node):
+        return self.outer.visit(node)
+
+    def visit_Subscript(self, node):
+        return self.outer.visit(node)
+
+
+def _is_inline_kernel(fn: ast.FunctionDef) -> bool:
+    """Whether a top-level definition is decorated ``@kernel(inline=True)``."""
+    for d in fn.decorator_list:
+        if (isinstance(d, ast.Call) and isinstance(d.func, ast.Name) and d.func.id == "kernel"
+                and any(k.arg == "inline" and isinstance(k.value, ast.Constant) and k.value.value is True
+                        for k in d.keywords)):
+            return True
+    return False
+
+
+_NO_SPLICE = (ast.Lambda, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Global, ast.Nonlocal,
+              ast.Yield, ast.YieldFrom, ast.Await, ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp,
+              ast.Try, ast.With)
+
+
+def _stored_names(nodes) -> set:
+    return {n.id for node in nodes for n in ast.walk(node) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+
+
+class _Rename(ast.NodeTransformer):
+    def __init__(self, names: set, prefix: str):
+        self.names = names
+        self.prefix = prefix
+
+    def visit_Name(self, node):
+        if node.id in self.names:
+            return ast.copy_location(ast.Name(self.prefix + node.id, node.ctx), node)
+        return node
+
+
+class _Splice:
+    """Calls of the same module's inline kernels, made as statements (``f(...)`` or ``x = f(...)``,
+    ``a, b = f(...)``), replaced by the callee's body (module docstring): its arguments bound
+    to its parameters in the order of the call, its names renamed apart, its return value
+    assigned to the call's target. A call in any other place, or of a callee that returns
+    before its last statement, takes keyword or default arguments, or defines a scope of its
+    own, is left to numba's inliner; so is a callee that reads a global the caller has a
+    local of the same name for."""
+
+    def __init__(self, inlinable: dict, caller: ast.FunctionDef):
+        self.inlinable = inlinable
+        self.caller_locals = {a.arg for a in caller.args.args} | _stored_names(caller.body)
+        self.count = 0
+
+    def body(self, stmts: list, depth: int = 0) -> list:
+        out = []
+        for st in stmts:
+            for field in ("body", "orelse"):
+                inner = getattr(st, field, None)
+                if isinstance(inner, list) and inner and isinstance(inner[0], ast.stmt):
+                    setattr(st, field, self.body(inner, depth))
+            spliced = self._statement(st, depth)
+            out.extend([st] if spliced is None else spliced)
+        return out
+
+    def _statement(self, st, depth):
+        if isinstance(st, ast.Expr):
+            call, target = st.value, None
+        elif isinstance(st, ast.Assign) and len(st.targets) == 1:
+            call, target = st.value, st.targets[0]
+        else:
+            return None
+        if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name) and call.func.id in self.inlinable
+                and not call.keywords and not any(isinstance(a, ast.Starred) for a in call.args) and depth < 8):
+            return None
+        fn = self.inlinable[call.func.id]
+        a = fn.args
+        params = [p.arg for p in a.args]
+        if a.posonlyargs or a.vararg or a.kwonlyargs or a.kwarg or a.defaults or len(params) != len(call.args):
+            return None
+        last = fn.body[-1]
+        returns = isinstance(last, ast.Return)
+        rest = fn.body[:-1] if returns else fn.body
+        if any(isinstance(n, (ast.Return,) + _NO_SPLICE) for node in rest for n in ast.walk(node)):
+            return None
+        if returns and any(isinstance(n, _NO_SPLICE) for n in ast.walk(last)):
+            return None
+        if target is not None and not (returns and last.value is not None):
+            return None
+        names = set(params) | _stored_names(fn.body)
+        free = {n.id for n in ast.walk(fn) if isinstance(n, ast.Name) and n.id not in names}
+        if free & self.caller_locals:
+            return None
+        self.count += 1
+        prefix = f"_s{self.count}_"
+        new = [ast.copy_location(ast.Assign([ast.Name(prefix + p, ast.Store())], arg), st)
+               for p, arg in zip(params, call.args)]
+        rename = _Rename(names, prefix)
+        body = [rename.visit(copy.deepcopy(node)) for node in rest]
+        new.extend(self.body(body, depth + 1))
+        if returns and last.value is not None:
+            value = rename.visit(copy.deepcopy(last.value))
+            new.append(ast.copy_location(ast.Assign([target], value) if target is not None else ast.Expr(value), last))
+        for node in new:
+            ast.fix_missing_locations(node)
+        return new
 
 
 #: what a translation depends on besides the kernel's file: this module's source (the rule)
@@ -386,12 +520,15 @@ def _translate(filename: str, text: str, digest: str, name: str, first: int, fla
         for node in tree.body:
             if isinstance(node, ast.FunctionDef):
                 defs[min([node.lineno] + [d.lineno for d in node.decorator_list])] = node
-        parsed = (digest, defs)
+        inlinable = {fn.name: fn for fn in defs.values() if _is_inline_kernel(fn)}
+        parsed = (digest, defs, inlinable)
         _PARSED[filename] = parsed
     fn = parsed[1].get(first)
     if fn is None or fn.name != name:
         return None
-    fn = _FuseMultiplyAdd().visit(copy.deepcopy(fn))
+    fn = copy.deepcopy(fn)
+    fn.body = _Splice(parsed[2], fn).body(fn.body)
+    fn = _FuseMultiplyAdd().visit(fn)
     fn.decorator_list = []
     return compile(ast.Module([fn], type_ignores=[]), filename, "exec", flags=flags, dont_inherit=True)
 

@@ -649,7 +649,7 @@ WM_BLOCK = MEMO.size
 
 
 # =============================================================================================
-# The coupled core's exchange (delta_sim.dynamics.vehicle_rhs.coupling_core): one column per
+# The coupled core's exchange (delta_sim.dynamics.vehicle_rhs.coupling_tanks, coupling_solve): one column per
 # batch member ("lane"), entry ``f`` of lane ``m`` at ``Z[f * stride + m]`` (COUPLING), tank k's
 # at ``ZT[(k * CT_BLOCK + f) * stride + m]`` (TANK_COUPLING)
 # =============================================================================================
@@ -658,15 +658,15 @@ WM_BLOCK = MEMO.size
 #: over the lanes (benchmarks/probe_soa.py; docs/vehicle.md section 8, eleventh pass)
 LANES = 16
 COUPLING = Record("the coupled core's exchange: the rigid body's part", [
-    # in (rhs_head): what the tanks' terms need of the rigid body
+    # in (rhs_forces): what the tanks' terms need of the rigid body
     Field("xcg", "m", "rigid c.m. station"), Field("w", "rad/s", "body rates", 3),
     Field("cdx", "m/s", "cdot (0 without the variable-mass terms)"),
     Field("vmass", "flag", "the variable-mass terms are on"),
     # in: for rhs_tail only
     Field("dcm", "1", "body -> ECI rotation, row-major", 9), Field("g", "m/s^2", "gravity, ECI", 3),
     Field("mdot", "kg/s", "propellant flow"),
-    # the 6 x 6 system: the rigid body's terms (rhs_head), each tank's added (coupling_core);
-    # its solution
+    # the 6 x 6 system: the rigid body's terms (rhs_forces), each tank's added (coupling_tanks);
+    # its solution (coupling_solve)
     Field("a", "kg, kg m, kg m^2", "the 33 entries of the coupled mass matrix (solve6_coupled's order)", 33),
     Field("bsum", "N, N m", "its right-hand side: forces and moments", 6),
     Field("ab", "m/s^2", "the rigid body's specific-force acceleration, body axes", 3),
@@ -687,7 +687,7 @@ CP_WD = COUPLING.at("wd")
 CP_BAD = COUPLING.at("bad")
 CP_SIZE = COUPLING.size
 TANK_COUPLING = Record("the coupled core's exchange: one block per tank (an array of its own)", [
-    # in (rhs_head)
+    # in (rhs_tanks)
     Field("ms", "kg", "slosh mass"), Field("y", "m", "slosh displacement, body y"),
     Field("z", "m", "slosh displacement, body z"), Field("yd", "m/s", "its rate, body y"),
     Field("zd", "m/s", "its rate, body z"), Field("omega", "rad/s", "slosh frequency"),

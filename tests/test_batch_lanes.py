@@ -1,7 +1,7 @@
 """The lock-step batch (propagate_batch, vehicle_rhs_lanes) is each flight alone, bit for bit.
 
 A campaign's batch advances its vehicles together, with the coupled core of the RHS vectorised
-across them (:func:`delta_sim.dynamics.vehicle_rhs.coupling_core`); ``replay`` and ``delta-sim
+across them (:func:`delta_sim.dynamics.vehicle_rhs.coupling_tanks`, ``coupling_solve``); ``replay`` and ``delta-sim
 fly`` fly one vehicle with :func:`delta_sim.dynamics.propagate.propagate`. Every recorded
 value, final state, status and failure of a vehicle must be the same either way, whatever its
 batch-mates do: leave early (a shorter flight, a last step shorter than dt), fail (loss of

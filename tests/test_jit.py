@@ -15,6 +15,7 @@ import pytest
 from numba.core.registry import CPUDispatcher
 
 import delta_sim
+from delta_sim import _jit
 from delta_sim._jit import BASE_OPTIONS, kernel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -242,3 +243,73 @@ def test_the_rewrite_keeps_what_the_operators_meant():
                  (2.0 ** 53 + 1, 1.0, -(2.0 ** 53))):
         got, py = _zero_sign(*args), _zero_sign.py_func(*args)
         assert (math.isnan(got) and math.isnan(py)) or (got == py and math.copysign(1, got) == math.copysign(1, py)), args
+
+
+# Splicing (delta_sim._jit._Splice): a same-module inline kernel called as a statement is
+# compiled as part of its caller's source, not through numba's inliner
+
+GAIN = 3.0
+
+
+@kernel(inline=True)
+def _piece_scale(x, k):
+    t = x * k  # a local named like one of the caller's
+    u = t + 1.0
+    return t, u
+
+
+@kernel(inline=True)
+def _piece_store(out, i, v):
+    t = v * 2.0
+    out[i] = t
+
+
+@kernel(inline=True)
+def _piece_early(x):
+    if x > 0.0:
+        return x
+    return -x
+
+
+@kernel(inline=True)
+def _piece_global(x):
+    return x * GAIN
+
+
+@kernel
+def _spliced_caller(x, out):
+    t = 10.0
+    a, b = _piece_scale(x, t)
+    _piece_store(out, 0, a)
+    c = _piece_scale(b, 1.0)[0] + 0.0  # a call inside an expression: left to numba's inliner
+    e = _piece_early(-c)  # a callee returning before its last statement: likewise
+    GAIN = 5.0  # a local of the caller named like the global _piece_global reads: likewise
+    d = _piece_global(e)
+    return t, a, b, c, d, GAIN
+
+
+def test_inline_kernels_of_the_same_module_are_spliced_into_their_caller():
+    names = set(_spliced_caller.py_func.__code__.co_names)
+    assert "_piece_store" not in names  # spliced
+    # left as calls: inside an expression, returning early, reading a global the caller shadows
+    assert {"_piece_scale", "_piece_early", "_piece_global"} <= names
+    code = _spliced_caller.py_func.__code__
+    assert any(v.startswith("_s") and v.endswith("_t") for v in code.co_varnames)  # the first call spliced
+    out = np.zeros(1)
+    want = (10.0, 20.0, 21.0, 21.0, 63.0, 5.0)  # the caller's t and GAIN untouched by the callees'
+    assert _spliced_caller(2.0, out) == want and out[0] == 40.0
+    out[0] = 0.0
+    assert _spliced_caller.py_func(2.0, out) == want and out[0] == 40.0
+
+
+def test_the_rhs_is_one_spliced_function():
+    # vehicle_rhs and the batch's vehicle_rhs_lanes call no inline kernel of their own module:
+    # each is one function for numba (its inliner's cost is the callee's blocks times its
+    # variables: the RHS in parts took ~3.8 s of a cold start through it, docs/vehicle.md §8)
+    from delta_sim.dynamics import vehicle_rhs as R
+    src = Path(R.__file__).read_text()
+    inline = {f.name for f in ast.parse(src).body if isinstance(f, ast.FunctionDef) and _jit._is_inline_kernel(f)}
+    assert {"rhs_environment", "rhs_mass", "rhs_forces", "rhs_tanks", "coupling_tanks", "coupling_solve",
+            "rhs_tail", "solve6_coupled"} <= inline
+    for root in (R.vehicle_rhs, R.vehicle_rhs_lanes):
+        assert not set(root.py_func.__code__.co_names) & inline, root

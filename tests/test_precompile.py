@@ -22,7 +22,11 @@ _FLY = textwrap.dedent("""
     from delta_sim.dynamics import precompile, propagate, vehicle_rhs
     from delta_sim.sim import simulate
     from delta_sim.vehicle import load_vehicle
-    res = simulate(load_vehicle("vehicles/representative_booster.yaml"), slosh_model="bauer", duration_s=2.0)
+    veh = load_vehicle("vehicles/representative_booster.yaml")
+    res = simulate(veh, slosh_model="bauer", duration_s=2.0)
+    # what the autopilot's design then calls from Python (compiled ahead in the parent)
+    from delta_sim.control.vehicle_points import plant_points_from_vehicle
+    plant_points_from_vehicle(veh, [1.0], trajectory=res)
     h = hashlib.sha256()
     for k in sorted(res.channels):
         h.update(np.ascontiguousarray(res.channels[k]).tobytes())
@@ -35,7 +39,8 @@ _FLY = textwrap.dedent("""
             and propagate.propagate.signatures == [precompile.PROPAGATE_ARGS]
             and propagate.flight_computer.signatures == [precompile.FLIGHT_COMPUTER_ARGS]
             and propagate._record.signatures == [precompile.RECORD_ARGS]
-            and all(d.signatures == [args] for d, args in precompile._late_callees())),
+            and all(d.signatures == [args] for d, args in precompile._rhs_callees())
+            and all(d.signatures == [args] for d, args in precompile._design_kernels())),
     }))
 """)
 
@@ -72,3 +77,26 @@ def test_compile_flight_fills_the_cache_for_worker_processes(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=ROOT, check=True, capture_output=True, text=True)
     doc = json.loads(out.stdout.strip().splitlines()[-1])
     assert doc == {"first": True, "cached": True, "second": False, "forked": True}
+
+
+def test_few_collections_restores_the_collector():
+    import gc
+
+    from delta_sim.dynamics.precompile import few_collections
+
+    before = gc.get_threshold()
+    assert gc.get_freeze_count() == 0
+    with few_collections():
+        assert gc.get_threshold()[0] == 10_000 and gc.get_freeze_count() > 0
+        junk = [[i] for i in range(1000)]  # still collected, only less often
+    assert gc.get_threshold() == before and gc.get_freeze_count() == 0
+    # a process that froze objects of its own keeps them frozen, and only its thresholds move
+    gc.freeze()
+    try:
+        frozen = gc.get_freeze_count()
+        with few_collections():
+            assert gc.get_freeze_count() == frozen and gc.get_threshold()[0] == 10_000
+        assert gc.get_freeze_count() == frozen and gc.get_threshold() == before
+    finally:
+        gc.unfreeze()
+    del junk

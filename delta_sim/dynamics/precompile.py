@@ -2,15 +2,17 @@
 
 The first flight of a fresh installation compiles about forty numba functions. Most of that
 time is one chain: the slosh, environment and vehicle kernels, then :func:`vehicle_rhs`
-(~4 s with them on the 2-core box), then :func:`propagate`, which links it (~2 s). The
+(~6.6 s on the 2-core box), then :func:`propagate`, which links it (~1.6 s). The
 flight computer and recorder (~1.5 s), and whatever the caller does before its first flight
 (``delta-sim fly`` imports python-control, ~1.5 s, and reads the vehicle), do not depend
 on that chain. So, when the cache lacks the flight kernels, :func:`start` forks a child that
-compiles :func:`vehicle_rhs` into the cache while this process compiles the RHS's last few
-callees (the child then finds them cached), the flight computer and the recorder, and then
-goes on with its own work; :func:`finish` (called by
+compiles :func:`vehicle_rhs` into the cache while this process compiles the RHS's callees
+(the child then finds them cached), the flight computer, the recorder and the kernels the
+autopilot design calls, and then goes on with its own work; :func:`finish` (called by
 :meth:`delta_sim.sim.Prepared.run` before the first propagation) waits for the child, and
 numba then loads :func:`vehicle_rhs` from the cache while it compiles :func:`propagate`.
+
+Both processes compile with the garbage collector set for it (:func:`few_collections`).
 
 The compiled code is the same either way (``tests/test_precompile.py`` flies a cold
 parallel and a cold serial start and compares every recorded value bit for bit), so this
@@ -26,6 +28,8 @@ threaded process can copy locks other threads hold); not inside a worker process
 from __future__ import annotations
 
 import atexit
+import contextlib
+import gc
 import os
 import signal
 import sys
@@ -61,30 +65,78 @@ PROPAGATE_ARGS = numba_types(PROPAGATE_SIGNATURE)
 PROPAGATE_BATCH_ARGS = numba_types(PROPAGATE_BATCH_SIGNATURE)
 
 
-def _late_callees():
-    """Kernels that :func:`vehicle_rhs` calls in the second half of its body, with their
-    argument types: compiled here right after the fork (~0.9 s), they are in the cache by the
-    time the child's typing of the RHS reaches them (it loads them instead of compiling them),
-    which balances the two processes. Latest call first. (The table lookups and the
-    aerodynamic table come earlier in the RHS, and the child reaches them ~1 s after the
-    fork: left to it. A cold fly's parent waited ~3 s for the child with the first four of
-    these alone.)"""
+def _rhs_callees():
+    """The kernels :func:`vehicle_rhs` calls (numba compiles them as it types the RHS), with
+    their argument types, in the order the child should find them cached: compiled here right
+    after the fork (~2 s), each is in the cache before the child's typing of the RHS, which
+    starts ~2 s after the fork, reaches it, and the child loads it instead of compiling it.
+    First those of the RHS's first half in the order it calls them, then those of its second
+    half, latest call first. (With the second half's alone, ~0.9 s, the child compiled the
+    first half's itself, ~1.1 s of a cold fly's critical path: docs/vehicle.md section 8.)"""
     from delta_sim.dynamics import variable_mass as vm
-    from delta_sim.dynamics.kinematics import quat_derivative
+    from delta_sim.dynamics.kinematics import quat_derivative, quat_to_dcm
+    from delta_sim.environment.atmosphere import upper_kinetic_temperature
+    from delta_sim.environment.gravity import gravity_j2
     from delta_sim.slosh.models import _split_damping, slosh_axial
-    from delta_sim.vehicle.mass_properties import slosh_frequency, smooth_wall_zeta_fast
-    from delta_sim.vehicle.propulsion import thrust_and_flow
+    from delta_sim.vehicle.mass_properties import slosh_frequency, smooth_wall_zeta_fast, tank_fill, tank_fill_rates
+    from delta_sim.vehicle.propulsion import table_interp, table_interp2_from, table_slope, thrust_and_flow
 
-    return ((quat_derivative, (_F8,) * 8),
-            (_rhs.axial_rate, (_I8,) + (_F8,) * 6), (_rhs.affine_coefficients, (_I8,) + (_F8,) * 4),
-            (slosh_axial, (_I8,) + (_F8,) * 8), (_split_damping, (_F8,) * 10),
-            (smooth_wall_zeta_fast, (_F8,) * 2), (slosh_frequency, (_F8,) * 4),
-            (vm.on_axis_terms, (_F8,) * 7),
-            (_rhs.sin_cos, (_F8,)), (thrust_and_flow, (_F8,) * 5))
+    table = nt.Array(_F8, 2, "C")
+    one, two = nt.literal(1), nt.literal(2)
+    first = ((_rhs.geodetic_fast, (_F8,) * 3), (upper_kinetic_temperature, (_F8,)),
+             (table_interp2_from, (_F8, table, _I8, one, two, _I8)),
+             (tank_fill, (_F8,) * 5 + (nt.boolean,)),
+             (tank_fill_rates, (_F8,) * 4 + (nt.boolean,) + (_F8,) * 6),
+             (gravity_j2, (_F8,) * 6), (quat_to_dcm, (_F8,) * 4), (_rhs.atan2_fast, (_F8,) * 2),
+             (table_interp, (_F8, table, _I8, one)), (table_slope, (_F8, table, _I8, one)))
+    second = ((quat_derivative, (_F8,) * 8),
+              (_rhs.axial_rate, (_I8,) + (_F8,) * 6), (_rhs.affine_coefficients, (_I8,) + (_F8,) * 4),
+              (slosh_axial, (_I8,) + (_F8,) * 8), (_split_damping, (_F8,) * 10),
+              (smooth_wall_zeta_fast, (_F8,) * 2), (slosh_frequency, (_F8,) * 4),
+              (vm.on_axis_terms, (_F8,) * 7),
+              (_rhs.sin_cos, (_F8,)), (thrust_and_flow, (_F8,) * 5))
+    return first + second
+
+
+@contextlib.contextmanager
+def few_collections():
+    """Python's garbage collector set for a numba compilation, and restored after.
+
+    numba's compiler allocates millions of short-lived objects (its inliner deep-copies IR),
+    so the collector runs ~1,800 times in a compilation of :func:`vehicle_rhs`, and each of
+    its full passes walks every object of the process: in a ``delta-sim fly`` process, with
+    python-control and SciPy loaded, ~2 s of a 10 s compilation. Inside this block the objects
+    that existed before it are frozen (``gc.freeze``: left out of the passes) and the youngest
+    generation is collected at 10,000 allocations instead of 700 (~100 collections): 10.8 ->
+    8.5 s, 24 MB more at the peak (docs/vehicle.md section 8). Garbage is still collected;
+    only less often. If the process had frozen objects of its own, nothing is frozen here."""
+    threshold = gc.get_threshold()
+    freeze = gc.get_freeze_count() == 0
+    if freeze:
+        gc.freeze()
+    gc.set_threshold(10_000, 20, 20)
+    try:
+        yield
+    finally:
+        gc.set_threshold(*threshold)
+        if freeze:
+            gc.unfreeze()
+
+
+def _design_kernels():
+    """The kernels the autopilot's design calls from Python after its nominal flight
+    (:mod:`delta_sim.control.vehicle_points`), with their argument types: a cold ``fly``
+    compiled them after the first flight, on the way (~0.5 s); the parent compiles them
+    while it waits for the child."""
+    from delta_sim.environment.atmosphere import us76
+    from delta_sim.vehicle.aero import aero_coefficients
+
+    return ((us76, (_F8,)), (aero_coefficients, (_F8, nt.Array(_F8, 2, "C"), _I8)))
 
 
 _child_pid: int | None = None
 _done = False
+_cold = False
 #: True once this process has forked a compiling child (for tests and diagnostics)
 forked = False
 
@@ -128,12 +180,13 @@ def start() -> bool:
     """Begin compiling the flight kernels (idempotent). True when a child was forked.
 
     Call it as early as possible in a command that will fly; :func:`finish` completes it."""
-    global _child_pid, _done, forked
+    global _child_pid, _done, _cold, forked
     if _done or _child_pid is not None:
         return _child_pid is not None
     if is_cached(_prop.propagate, PROPAGATE_ARGS) is not False:
         _done = True  # warm (or unknown): numba loads or compiles as usual
         return False
+    _cold = True  # finish compiles the propagator
     if not _parallel_allowed() or is_cached(_rhs.vehicle_rhs, RHS_ARGS) is not False:
         _done = True
         return False
@@ -148,24 +201,29 @@ def start() -> bool:
         code = 1
         try:
             signal.signal(signal.SIGINT, signal.SIG_DFL)
-            _rhs.vehicle_rhs.compile(RHS_ARGS)
+            with few_collections():
+                _rhs.vehicle_rhs.compile(RHS_ARGS)
             code = 0
         finally:
             os._exit(code)
     _child_pid = pid
     forked = True
     atexit.register(_abandon)
-    # meanwhile, here: a share of the RHS's callees, then the kernels that do not need the RHS
-    for dispatcher, args in _late_callees():
-        dispatcher.compile(args)
-    _prop.flight_computer.compile(FLIGHT_COMPUTER_ARGS)
-    _prop._record.compile(RECORD_ARGS)
+    # meanwhile, here: the RHS's callees, then the kernels that do not need the RHS
+    with few_collections():
+        for dispatcher, args in _rhs_callees():
+            dispatcher.compile(args)
+        _prop.flight_computer.compile(FLIGHT_COMPUTER_ARGS)
+        _prop._record.compile(RECORD_ARGS)
+        for dispatcher, args in _design_kernels():
+            dispatcher.compile(args)
     return True
 
 
 def finish() -> None:
-    """Wait for the child of :func:`start`, if any (cheap when there is none)."""
-    global _child_pid, _done
+    """Wait for the child of :func:`start`, if any, then compile the propagator if
+    :func:`start` found it cold (cheap when there is nothing to do)."""
+    global _child_pid, _done, _cold
     if _child_pid is not None:
         try:
             os.waitpid(_child_pid, 0)
@@ -173,13 +231,17 @@ def finish() -> None:
             pass
         _child_pid = None
     _done = True
+    if _cold:
+        _cold = False
+        with few_collections():  # (the RHS loaded from the child's cache, or compiled here)
+            _prop.propagate.compile(PROPAGATE_ARGS)
 
 
 def ensure() -> None:
-    """:func:`start` then :func:`finish`: what the first propagation of a process calls."""
+    """:func:`start` (once) then :func:`finish`: what the first propagation of a process calls."""
     if not _done:
         start()
-        finish()
+    finish()
 
 
 def compile_flight() -> bool:
@@ -192,10 +254,11 @@ def compile_flight() -> bool:
     if not (one or batch):
         return False
     ensure()
-    if one:
-        _prop.propagate.compile(PROPAGATE_ARGS)
-    if batch:
-        _prop.propagate_batch.compile(PROPAGATE_BATCH_ARGS)
+    with few_collections():
+        if one:
+            _prop.propagate.compile(PROPAGATE_ARGS)
+        if batch:
+            _prop.propagate_batch.compile(PROPAGATE_BATCH_ARGS)
     return True
 
 

@@ -520,38 +520,21 @@ def actuator_rates(P, cmd_p, cmd_y, cmd_r, dlp, dly, trl):
 
 
 @kernel(inline=True)
-def rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, lane, stride):
-    """:func:`vehicle_rhs` up to the coupled core: the environment, the mass properties, the
-    forces and moments on the rigid body and each tank's slosh parameters, written into lane
-    ``lane`` of the core's exchange (``Z``: COUPLING, entry f at ``Z[f * stride + lane]``;
-    ``ZT``: a TANK_COUPLING block per tank, tank k's entry f at ``ZT[(k * CT_BLOCK + f) *
-    stride + lane]``), and, when ``full``, the diagnostics DG_* (except DG_BAD_TANK) and the
-    tanks' workspace entries the per-tank diagnostics read."""
-    nt = int(P[P_N_TANKS])
+def rhs_environment(s, P, wind, ws, nt):
+    """The first part of :func:`vehicle_rhs`: the position on the rotating Earth, the
+    atmosphere and the wind. Returns (sin and cos of the geodetic latitude, the geodetic
+    altitude, US76's temperature, pressure, density and speed of sound, the wind's ECI
+    components): the ``env`` of :func:`rhs_forces`."""
     wm = W_TANK0 + WT_BLOCK * nt
     rx = s[POS]
     ry = s[POS + 1]
     rz = s[POS + 2]
-    vx = s[VEL]
-    vy = s[VEL + 1]
-    vz = s[VEL + 2]
-    q0 = s[QUAT]
-    q1 = s[QUAT + 1]
-    q2 = s[QUAT + 2]
-    q3 = s[QUAT + 3]
-    wx = s[RATE]
-    wy = s[RATE + 1]
-    wz = s[RATE + 2]
-    dlp = s[GIMBAL_PITCH]
-    dly = s[GIMBAL_YAW]
-    trl = s[ROLL_TORQUE]
 
     # ---- position on the rotating Earth, atmosphere, wind ---------------------------------
     # first: US76 calls libm's exp and log, and every floating-point value live across a call
     # is saved to the stack and reloaded (x86-64 has no callee-saved vector registers), so
     # the fewer values exist here the better (with the mass properties, gravity and the
     # rotation matrix computed after it: -0.7 % of a flight's instructions, bit for bit)
-    we = P[P_EARTH_RATE]
     # geodetic altitude and the local east/north depend only on (p, z) and the direction of
     # (x, y): they are the same in ECI and ECEF axes, so no rotation to ECEF is needed here
     sl, cl, alt = geodetic_fast(rx, ry, rz)
@@ -574,14 +557,22 @@ def rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, lan
         wix = -so * w_e - sl * co * w_n
         wiy = co * w_e - sl * so * w_n
         wiz = cl * w_n
+    return sl, cl, alt, temp, p_amb, rho, a_snd, wix, wiy, wiz
 
+
+@kernel(inline=True)
+def rhs_mass(model, s, P, TP, TT, ws, full, nt):
+    """The second part of :func:`vehicle_rhs`: the tanks' fill (their workspace entries) and
+    the rigid body's mass properties, or the previous call's when every tank's liquid mass is
+    bitwise the same (RHS_STAGE only). Returns (rigid mass, slosh mass, rigid c.m. station,
+    pitch and yaw inertia, whether the memo held): the ``mass`` of :func:`rhs_forces`."""
+    wm = W_TANK0 + WT_BLOCK * nt
     # ---- mass properties: tank fill, slosh analog (Eqs 3-4), rigid body ---------------------
     same = not full and ws[wm + WM_VALID] == 1.0
     if same:
         for k in range(nt):
             if s[TANK0 + TANK_BLOCK * k + T_MASS] != ws[W_TANK0 + WT_BLOCK * k + WT_MKEY]:
                 same = False
-    ixx = P[P_IXX_S]
     if same:
         m_r = ws[wm + WM_MR]
         mx = ws[wm + WM_MX]
@@ -662,6 +653,38 @@ def rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, lan
         ws[wm + WM_IZZ] = izz
         # a NaN mass never matches its key, so the memo needs no further guard
         ws[wm + WM_VALID] = 1.0
+    return m_r, ms_tot, xcg, iyy, izz, same
+
+
+@kernel(inline=True)
+def rhs_forces(t, s, P, TP, aero, thr, diag, ws, full, Z, lane, stride, env, mass, nt):
+    """The third part of :func:`vehicle_rhs`: gravity, the rotation, the aerodynamic, thrust
+    and variable-mass forces and moments on the rigid body, written into lane ``lane`` of the
+    coupled core's exchange ``Z`` (COUPLING, entry f at ``Z[f * stride + lane]``) as the
+    rigid body's part of the 6 x 6 system, and, when ``full``, the diagnostics DG_* (except
+    DG_BAD_TANK). ``env``, ``mass``: :func:`rhs_environment`'s and :func:`rhs_mass`'s
+    results. Returns the apparent gravity of the thrust and drag, fx / (total mass)."""
+    wm = W_TANK0 + WT_BLOCK * nt
+    sl, cl, alt, temp, p_amb, rho, a_snd, wix, wiy, wiz = env
+    m_r, ms_tot, xcg, iyy, izz, same = mass
+    rx = s[POS]
+    ry = s[POS + 1]
+    rz = s[POS + 2]
+    vx = s[VEL]
+    vy = s[VEL + 1]
+    vz = s[VEL + 2]
+    q0 = s[QUAT]
+    q1 = s[QUAT + 1]
+    q2 = s[QUAT + 2]
+    q3 = s[QUAT + 3]
+    wx = s[RATE]
+    wy = s[RATE + 1]
+    wz = s[RATE + 2]
+    dlp = s[GIMBAL_PITCH]
+    dly = s[GIMBAL_YAW]
+    trl = s[ROLL_TORQUE]
+    we = P[P_EARTH_RATE]
+    ixx = P[P_IXX_S]
 
     # ---- gravity (J2), the body -> ECI rotation -----------------------------------------------
     if P[P_GRAVITY] != 0.0:
@@ -809,13 +832,11 @@ def rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, lan
         mvz -= idot * wz
 
     gbar_qs = fx * (1.0 / (m_r + ms_tot))
-    gs_of = -1.0
-    gs = 1.0
 
     # ---- into the coupled core's exchange: the rigid body's part of the 6 x 6 system -----------
-    # A (a_b, wd) = b (coupling_core adds each tank's, tank_coupling_add); A's 33 entries in
-    # solve6_coupled's order (a10 = a20 = a30 = 0); what rhs_tail needs; then each tank's slosh
-    # parameters
+    # A (a_b, wd) = b (coupling_tanks adds each tank's, tank_coupling_add); A's 33 entries in
+    # solve6_coupled's order (a10 = a20 = a30 = 0); what rhs_tail needs (each tank's slosh
+    # parameters: rhs_tanks)
     o = 0.0
     nxy = 0.0 - pxy
     nyz = 0.0 - pyz
@@ -851,6 +872,51 @@ def rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, lan
     Z[(CP_G + 2) * stride + lane] = gz
     Z[CP_MDOT * stride + lane] = mdot
     Z[CP_BAD * stride + lane] = 0.0
+    if full:
+        diag[DG_ALT] = alt
+        diag[DG_SPEED_REL] = math.sqrt((vx + we * ry) ** 2 + (vy - we * rx) ** 2 + vz * vz)
+        diag[DG_SPEED_INERTIAL] = math.sqrt(vx * vx + vy * vy + vz * vz)
+        diag[DG_QBAR] = qbar
+        diag[DG_MACH] = mach
+        diag[DG_ALPHA] = alpha
+        diag[DG_BETA] = beta
+        diag[DG_MASS] = m_r + ms_tot
+        diag[DG_XCG] = xcg
+        diag[DG_IXX] = ixx
+        diag[DG_IYY] = iyy
+        diag[DG_IZZ] = izz
+        diag[DG_TEMP] = temp
+        diag[DG_PRES] = p_amb
+        diag[DG_RHO] = rho
+        diag[DG_SOS] = a_snd
+        diag[DG_AIRSPEED] = vm
+        diag[DG_AERO_FX] = fax
+        diag[DG_AERO_FY] = fay
+        diag[DG_AERO_FZ] = faz
+        diag[DG_AERO_L] = mal
+        diag[DG_AERO_M] = mam
+        diag[DG_AERO_N] = man
+        diag[DG_THRUST] = thrust
+        diag[DG_GBAR] = gbar_qs
+        diag[DG_CA] = ca
+        diag[DG_CNA] = cna
+        diag[DG_XCP] = xcp
+        diag[DG_SLAT] = sl
+        diag[DG_CLAT] = cl
+        diag[DG_MDOT] = mdot
+        diag[DG_RIGID_MASS] = m_r
+    return gbar_qs
+
+
+@kernel(inline=True)
+def rhs_tanks(s, P, TP, ws, full, ZT, lane, stride, gbar_qs, nt):
+    """The fourth part of :func:`vehicle_rhs`: each tank's slosh parameters (frequency,
+    apparent gravity, damping) and state, written into lane ``lane`` of the core's tank
+    exchange ``ZT`` (a TANK_COUPLING block per tank, tank k's entry f at ``ZT[(k * CT_BLOCK +
+    f) * stride + lane]``), and, when ``full``, the tanks' workspace entries the per-tank
+    diagnostics read. ``gbar_qs``: :func:`rhs_forces`'s result."""
+    gs_of = -1.0
+    gs = 1.0
     for k in range(nt):
         w0 = W_TANK0 + WT_BLOCK * k
         b = TANK0 + TANK_BLOCK * k
@@ -893,39 +959,6 @@ def rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, lan
         ZT[(c0 + CT_ALPHA) * stride + lane] = TP[k, TP_ALPHA]
         ZT[(c0 + CT_RADIUS) * stride + lane] = a_t
         ZT[(c0 + CT_XS) * stride + lane] = ws[w0 + WT_XS]
-    if full:
-        diag[DG_ALT] = alt
-        diag[DG_SPEED_REL] = math.sqrt((vx + we * ry) ** 2 + (vy - we * rx) ** 2 + vz * vz)
-        diag[DG_SPEED_INERTIAL] = math.sqrt(vx * vx + vy * vy + vz * vz)
-        diag[DG_QBAR] = qbar
-        diag[DG_MACH] = mach
-        diag[DG_ALPHA] = alpha
-        diag[DG_BETA] = beta
-        diag[DG_MASS] = m_r + ms_tot
-        diag[DG_XCG] = xcg
-        diag[DG_IXX] = ixx
-        diag[DG_IYY] = iyy
-        diag[DG_IZZ] = izz
-        diag[DG_TEMP] = temp
-        diag[DG_PRES] = p_amb
-        diag[DG_RHO] = rho
-        diag[DG_SOS] = a_snd
-        diag[DG_AIRSPEED] = vm
-        diag[DG_AERO_FX] = fax
-        diag[DG_AERO_FY] = fay
-        diag[DG_AERO_FZ] = faz
-        diag[DG_AERO_L] = mal
-        diag[DG_AERO_M] = mam
-        diag[DG_AERO_N] = man
-        diag[DG_THRUST] = thrust
-        diag[DG_GBAR] = gbar_qs
-        diag[DG_CA] = ca
-        diag[DG_CNA] = cna
-        diag[DG_XCP] = xcp
-        diag[DG_SLAT] = sl
-        diag[DG_CLAT] = cl
-        diag[DG_MDOT] = mdot
-        diag[DG_RIGID_MASS] = m_r
 
 
 @kernel(inline=True)
@@ -961,20 +994,20 @@ def store_system(Z, m, stride, a, b):
 
 
 @kernel(inline=True)
-def coupling_core(model, Z, ZT, nl, stride, nt):
-    """The coupled core of :func:`vehicle_rhs` for lanes ``0 .. nl - 1`` of the exchange ``Z``
-    (written by :func:`rhs_head`): each tank's affine pieces (:func:`tank_forcing`) added to the
-    6 x 6 system (:func:`tank_coupling_add`), the solve (:func:`solve6_coupled`), the slosh
-    accelerations and g_app from the solved body accelerations (module docstring).
+def coupling_tanks(model, Z, ZT, nl, stride, nt):
+    """The coupled core of :func:`vehicle_rhs`, first part, for lanes ``0 .. nl - 1`` of the
+    exchange ``Z`` (written by :func:`rhs_forces` and :func:`rhs_tanks`): each tank's affine
+    pieces (:func:`tank_forcing`), kept in ``ZT`` and added to the 6 x 6 system
+    (:func:`tank_coupling_add`). :func:`coupling_solve` follows.
 
-    Each step is a loop over the lanes with nothing but arithmetic on ``Z`` and ``ZT`` in it,
-    and the lanes' entries are ``stride`` apart: with a constant stride (``LANES``) and
-    ``model``, and ``Z`` and ``ZT`` two arrays, LLVM vectorises each loop across the lanes
-    (:func:`vehicle_rhs_lanes`; with ``ZT`` a view of ``Z`` it could not tell a tank's entries
-    from the system's at a run-time distance, and did not); with ``nl = stride = 1``
-    it is one vehicle's code (:func:`vehicle_rhs`). Every value is the same expression either
-    way, and each ``a * b + c`` one fused multiply-add (:mod:`delta_sim._jit`): a lane's result
-    does not depend on how many lanes run beside it.
+    Each step of the core is a loop over the lanes with nothing but arithmetic on ``Z`` and
+    ``ZT`` in it, and the lanes' entries are ``stride`` apart: with a constant stride
+    (``LANES``) and ``model``, and ``Z`` and ``ZT`` two arrays, LLVM vectorises each loop
+    across the lanes (:func:`vehicle_rhs_lanes`; with ``ZT`` a view of ``Z`` it could not
+    tell a tank's entries from the system's at a run-time distance, and did not); with
+    ``nl = stride = 1`` it is one vehicle's code (:func:`vehicle_rhs`). Every value is the
+    same expression either way, and each ``a * b + c`` one fused multiply-add
+    (:mod:`delta_sim._jit`): a lane's result does not depend on how many lanes run beside it.
     """
     for k in range(nt):
         zk = ZT[CT_BLOCK * k * stride:]
@@ -1007,6 +1040,15 @@ def coupling_core(model, Z, ZT, nl, stride, nt):
                 zk[CT_C * stride + m] = cy
                 zk[(CT_C + 1) * stride + m] = cz
                 zk[CT_X0 * stride + m] = x0a
+
+
+@kernel(inline=True)
+def coupling_solve(Z, ZT, nl, stride, nt):
+    """The coupled core, second part (after :func:`coupling_tanks`), for lanes ``0 .. nl -
+    1``: the solve of the 6 x 6 system (:func:`solve6_coupled`), then each tank's slosh
+    accelerations and g_app from the solved body accelerations (module docstring), into
+    ``Z`` and ``ZT`` for :func:`rhs_tail`. It does not depend on the slosh model: the batch
+    compiles it once."""
     for m in range(nl):
         a_all, b_all = load_system(Z, m, stride)
         abx, aby, abz, wdx, wdy, wdz = solve6_coupled(a_all, b_all)
@@ -1047,11 +1089,10 @@ def coupling_core(model, Z, ZT, nl, stride, nt):
 
 
 @kernel(inline=True)
-def rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, lane, stride):
+def rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, lane, stride, nt):
     """:func:`vehicle_rhs` after the coupled core: ``ds`` from the state and lane ``lane`` of the
-    exchange ``Z``, ``ZT`` (:func:`coupling_core`'s accelerations, :func:`rhs_head`'s rotation, gravity,
+    exchange ``Z``, ``ZT`` (:func:`coupling_solve`'s accelerations, :func:`rhs_forces`'s rotation, gravity,
     cdot and flow), DG_BAD_TANK, and, when ``full``, the per-tank diagnostics."""
-    nt = int(P[P_N_TANKS])
     vx = s[VEL]
     vy = s[VEL + 1]
     vz = s[VEL + 2]
@@ -1067,7 +1108,7 @@ def rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, lane, str
     abz = Z[(CP_AB + 2) * stride + lane]
     mdot = Z[CP_MDOT * stride + lane]
 
-    # ---- slosh accelerations and tank forces (coupling_core) --------------------------------
+    # ---- slosh accelerations and tank forces (coupling_solve) -------------------------------
     for k in range(nt):
         w0 = W_TANK0 + WT_BLOCK * k
         d0 = DG_TANK0 + DT_BLOCK * k
@@ -1168,11 +1209,17 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     same, and the variable-mass rates (cdot, I_dot, the drain station, qdot) when both keys
     hit (tests/test_rhs_memo.py). RHS_FULL always recomputes them and fills ``diag``.
 
-    Three parts: :func:`rhs_head` (environment, mass properties, forces, the tanks' slosh
-    parameters), :func:`coupling_core` (the Eq 21 system) and :func:`rhs_tail` (``ds``),
-    exchanging values through the last :func:`coupling_size` entries of ``ws`` (one lane,
-    stride 1). :func:`vehicle_rhs_lanes` runs the same three on a batch, the core across the
-    lanes.
+    In parts: the head (:func:`rhs_environment`, :func:`rhs_mass`, :func:`rhs_forces` and
+    :func:`rhs_tanks`: the environment, the mass properties, the forces, each tank's slosh
+    parameters), the coupled core (:func:`coupling_tanks` and :func:`coupling_solve`: the Eq 21
+    system) and :func:`rhs_tail` (``ds``), each given the tank count ``nt`` (read once: each
+    part reading it again cost 0.5 M instructions of a batch's flight). The head writes the
+    core's inputs into an exchange, the last :func:`coupling_size` entries of ``ws`` (one
+    lane, stride 1), the core its outputs, and the tail reads them. :func:`vehicle_rhs_lanes` runs the same parts on a
+    batch, the core across the lanes. The parts are called here as statements, so that
+    :mod:`delta_sim._jit` splices them into this function's source: numba compiles one
+    function, as it would have had the parts been written out here (its own inliner costs each
+    part's blocks times its variables: ~3.8 s of a cold start, docs/vehicle.md section 8).
 
     Compiled without numba's reference counting (``_nrt=False``): it allocates nothing,
     and the per-call increments of its nine array arguments' reference counts (atomic
@@ -1183,9 +1230,13 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     o = W_TANK0 + WT_BLOCK * nt + WM_BLOCK
     Z = ws[o:o + CP_SIZE]
     ZT = ws[o + CP_SIZE:]
-    rhs_head(model, t, s, P, TP, TT, aero, thr, wind, diag, ws, full, Z, ZT, 0, 1)
-    coupling_core(model, Z, ZT, 1, 1, nt)
-    rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, 0, 1)
+    env = rhs_environment(s, P, wind, ws, nt)
+    mass = rhs_mass(model, s, P, TP, TT, ws, full, nt)
+    gbar_qs = rhs_forces(t, s, P, TP, aero, thr, diag, ws, full, Z, 0, 1, env, mass, nt)
+    rhs_tanks(s, P, TP, ws, full, ZT, 0, 1, gbar_qs, nt)
+    coupling_tanks(model, Z, ZT, 1, 1, nt)
+    coupling_solve(Z, ZT, 1, 1, nt)
+    rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, 0, 1, nt)
 
 
 @kernel(refcount=False)
@@ -1197,27 +1248,35 @@ def vehicle_rhs_lanes(model, t, X, ns, nl, idx, P, TP, TT, aero, thr, wind, DISC
     with its state in ``X[m * ns:(m + 1) * ns]`` and its derivative written to the same
     entries of ``dX``; the commands are the held ones in its DISC row. ``Z``, ``ZT``: the
     coupled core's exchange for LANES lanes (``LANES * CP_SIZE`` and ``LANES * CT_BLOCK *
-    tanks``, two arrays: :func:`coupling_core`); every vehicle has the
+    tanks``, two arrays: :func:`coupling_tanks`); every vehicle has the
     same number of tanks. The head and the tail run one lane after another; the core runs
-    across the lanes, compiled once per slosh model so that LLVM vectorises it. Each lane's
+    across the lanes, its tank terms compiled once per slosh model so that LLVM vectorises
+    them. Each lane's
     ``dX`` is bit for bit :func:`vehicle_rhs`'s for that vehicle alone
     (tests/test_batch_lanes.py)."""
     nt = int(P[idx[0], P_N_TANKS])
     for m in range(nl):
         i = idx[m]
-        rhs_head(model, t, X[m * ns:(m + 1) * ns], P[i], TP[i], TT[i], aero[i], thr[i], wind[i], diag[i],
-                 ws[i], False, Z, ZT, m, LANES)
+        x = X[m * ns:(m + 1) * ns]
+        Pi = P[i]
+        TPi = TP[i]
+        wsi = ws[i]
+        env = rhs_environment(x, Pi, wind[i], wsi, nt)
+        mass = rhs_mass(model, x, Pi, TPi, TT[i], wsi, False, nt)
+        gbar_qs = rhs_forces(t, x, Pi, TPi, aero[i], thr[i], diag[i], wsi, False, Z, m, LANES, env, mass, nt)
+        rhs_tanks(x, Pi, TPi, wsi, False, ZT, m, LANES, gbar_qs, nt)
     # the model a constant in a copy: its branches folded, the loops over the lanes vectorised
     # (the campaign's pair, Bauer and the pendulum; the other models' tank terms one lane at a
-    # time, their solve still across the lanes: each copy costs ~8 s of a cold compilation)
+    # time); the solve, the same for every model, across the lanes
     if model == BAUER:
-        coupling_core(BAUER, Z, ZT, nl, LANES, nt)
+        coupling_tanks(BAUER, Z, ZT, nl, LANES, nt)
     elif model == PENDULUM:
-        coupling_core(PENDULUM, Z, ZT, nl, LANES, nt)
+        coupling_tanks(PENDULUM, Z, ZT, nl, LANES, nt)
     else:
-        coupling_core(model, Z, ZT, nl, LANES, nt)
+        coupling_tanks(model, Z, ZT, nl, LANES, nt)
+    coupling_solve(Z, ZT, nl, LANES, nt)
     for m in range(nl):
         i = idx[m]
         d = DISC[i]
         rhs_tail(X[m * ns:(m + 1) * ns], P[i], TP[i], d[D_CMD_PITCH], d[D_CMD_YAW], d[D_CMD_ROLL],
-                 dX[m * ns:(m + 1) * ns], diag[i], ws[i], False, Z, ZT, m, LANES)
+                 dX[m * ns:(m + 1) * ns], diag[i], ws[i], False, Z, ZT, m, LANES, nt)
