@@ -1,5 +1,5 @@
 import sys
 
-from delta_sim.cli import main
+from delta_sim.cli import entry
 
-sys.exit(main())
+sys.exit(entry())

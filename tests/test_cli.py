@@ -3,6 +3,7 @@
 import argparse
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -62,3 +63,24 @@ def test_top_level_help_lists_every_command(capsys):
     out = capsys.readouterr().out
     for name in SUBCOMMANDS:
         assert name in out
+
+
+def test_the_program_freezes_its_objects_for_the_exit_and_main_does_not():
+    # the console script and python -m delta_sim run cli.entry: main, then gc.freeze() (the
+    # interpreter's last collections skip the heap: ~0.2 s of a warm fly); main() alone, which
+    # scripts and these tests call in a process that goes on, leaves the collector alone
+    import gc
+    import tomllib
+
+    from delta_sim.cli import entry
+
+    root = Path(__file__).resolve().parents[1]
+    scripts = tomllib.loads((root / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["delta-sim"] == "delta_sim.cli:entry"
+    assert "sys.exit(entry())" in (root / "delta_sim" / "__main__.py").read_text()
+    args = ["tank", "--radius", "1", "--fill-height", "1", "--accel", "9.8", "--json"]
+    assert main(args) == 0 and gc.get_freeze_count() == 0
+    code = ("import gc, sys; from delta_sim.cli import entry; sys.argv = ['delta-sim'] + sys.argv[1:]; "
+            "rc = entry(); print(rc, gc.get_freeze_count() > 0)")
+    out = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "0 True"

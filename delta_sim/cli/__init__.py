@@ -12,6 +12,7 @@ status 2 (no traceback). Nothing in the library imports the CLI.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 
@@ -107,6 +108,18 @@ def main(argv: list[str] | None = None) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"{prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
+
+
+def entry() -> int:
+    """The ``delta-sim`` program (the console script, ``python -m delta_sim``): :func:`main`,
+    then the process's objects frozen for its exit (``gc.freeze``), so that the interpreter's
+    last collections skip them: ~0.2 s of a warm ``delta-sim fly``'s 0.9 s, ~0.5 s after a
+    cold one (docs/vehicle.md section 8). Everything the command wrote is closed by then, and
+    the exit handlers and the modules' teardown run as usual. :func:`main`, which tests and
+    scripts call in a process that goes on, leaves the collector alone."""
+    rc = main()
+    gc.freeze()
+    return rc
 
 
 def _one_line(exc: Exception) -> str:
