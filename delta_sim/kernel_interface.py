@@ -816,6 +816,28 @@ RHS_SIGNATURE = (
     Arg("mode", "i8", 0, "RHS_FULL or RHS_STAGE"),
 )
 
+#: :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs_lanes`: one RK4 stage of a lock-step block
+RHS_LANES_SIGNATURE = (
+    Arg("model", "i8", 0, "slosh model id"),
+    Arg("t", "f8", 0, "time, s"),
+    Arg("X", "f8", 1, "(nl * n_states) the lanes' states, one after another"),
+    Arg("ns", "i8", 0, "n_states"),
+    Arg("nl", "i8", 0, "lanes in use (at most LANES)"),
+    Arg("idx", "i8", 1, "(LANES,) each lane's vehicle"),
+    Arg("P", "f8", 2, "(N, VEHICLE)"),
+    Arg("TP", "f8", 3, "(N, tanks, TANK)"),
+    Arg("TT", "f8", 4, "(N, tanks, rows, SHAPE_TABLE)"),
+    Arg("aero", "f8", 3, "(N, rows, AERO_TABLE)"),
+    Arg("thr", "f8", 3, "(N, rows, THROTTLE_TABLE)"),
+    Arg("wind", "f8", 3, "(N, rows, WIND_TABLE)"),
+    Arg("DISC", "f8", 2, "(N, DISC + 2 nx) flight-computer states (the held commands)"),
+    Arg("dX", "f8", 1, "out: (nl * n_states) the lanes' derivatives"),
+    Arg("diag", "f8", 2, "(N, diag_size) diagnostics scratch"),
+    Arg("ws", "f8", 2, "(N, ws_size) RHS workspace"),
+    Arg("Z", "f8", 1, "(LANES * CP_SIZE) the coupled core's exchange: the rigid body's"),
+    Arg("ZT", "f8", 1, "(LANES * CT_BLOCK * tanks) the tanks'"),
+)
+
 PROPAGATE_SIGNATURE = (
     Arg("model", "i8", 0, "slosh model id"),
     Arg("X", "f8", 2, "(N, n_states) states"),

@@ -148,7 +148,7 @@ class Prepared:
                 self.lanes = (np.zeros((7, LANES * ns)), np.zeros(LANES * CP_SIZE),
                               np.zeros(LANES * CT_BLOCK * b.TP.shape[1]), np.zeros(n, np.int64),
                               np.zeros(LANES, np.int64))
-            _precompile.ensure()  # a cold cache: compile on both cores (first run only)
+            _precompile.ensure(n > 1)  # a cold cache: compile on both cores (first run only)
         args = (self.model, self.X, self.DISC, self.status, self.fail_code, self.fail_t,
                 self.n_done, self.n_total, self.h_last, b.P, b.TP, b.TT, b.aero, b.thr, b.wind,
                 b.pitch, b.man, b.ap_t, b.ap_m, self.dt, self.ap_every, self.rec_every,

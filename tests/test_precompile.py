@@ -4,8 +4,9 @@ Two fresh processes with empty numba caches fly the same short flight, one compi
 RHS in a forked child (the default) and one in-process (DELTA_SIM_PARALLEL_COMPILE=0).
 Every recorded value must agree bit for bit, the parallel one must have loaded the RHS
 from the child's cache, and the argument types precompile declares must be exactly the
-ones the flight compiles, those of the RHS's callees compiled ahead in the parent included
-(else that work would be wasted, silently)."""
+ones the flight compiles, those of the RHS's callees, the design's kernels and the batch's RHS
+compiled ahead in the parent included (else that work would be wasted, silently). Each
+process flies a batch of two first, then one vehicle."""
 
 import json
 import os
@@ -19,17 +20,21 @@ ROOT = Path(__file__).resolve().parents[1]
 _FLY = textwrap.dedent("""
     import hashlib, json
     import numpy as np
+    from numba.core.types import unliteral
     from delta_sim.dynamics import precompile, propagate, vehicle_rhs
     from delta_sim.sim import simulate
     from delta_sim.vehicle import load_vehicle
     veh = load_vehicle("vehicles/representative_booster.yaml")
+    # a batch first: the parent compiles the batch's RHS while the child compiles the RHS
+    batch = simulate([veh, veh], slosh_model="bauer", duration_s=1.0)
     res = simulate(veh, slosh_model="bauer", duration_s=2.0)
     # what the autopilot's design then calls from Python (compiled ahead in the parent)
     from delta_sim.control.vehicle_points import plant_points_from_vehicle
     plant_points_from_vehicle(veh, [1.0], trajectory=res)
     h = hashlib.sha256()
-    for k in sorted(res.channels):
-        h.update(np.ascontiguousarray(res.channels[k]).tobytes())
+    for r in [res] + batch:
+        for k in sorted(r.channels):
+            h.update(np.ascontiguousarray(r.channels[k]).tobytes())
     print(json.dumps({
         "forked": precompile.forked,
         "hash": h.hexdigest(),
@@ -39,8 +44,13 @@ _FLY = textwrap.dedent("""
             and propagate.propagate.signatures == [precompile.PROPAGATE_ARGS]
             and propagate.flight_computer.signatures == [precompile.FLIGHT_COMPUTER_ARGS]
             and propagate._record.signatures == [precompile.RECORD_ARGS]
-            and all(d.signatures == [args] for d, args in precompile._rhs_callees())
-            and all(d.signatures == [args] for d, args in precompile._design_kernels())),
+            # (the batch's RHS adds copies for a constant model id: the same types, literal)
+            and all(args in d.signatures
+                    and all(list(map(unliteral, g)) == list(map(unliteral, args)) for g in d.signatures)
+                    for d, args in precompile._rhs_callees())
+            and all(d.signatures == [args] for d, args in precompile._design_kernels())
+            and vehicle_rhs.vehicle_rhs_lanes.signatures == [precompile.RHS_LANES_ARGS]
+            and propagate.propagate_batch.signatures == [precompile.PROPAGATE_BATCH_ARGS]),
     }))
 """)
 

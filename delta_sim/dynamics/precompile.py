@@ -42,7 +42,8 @@ from delta_sim.dynamics import propagate as _prop
 from delta_sim.dynamics import vehicle_rhs as _rhs
 
 from delta_sim.kernel_interface import (
-    FLIGHT_COMPUTER_SIGNATURE, PROPAGATE_BATCH_SIGNATURE, PROPAGATE_SIGNATURE, RECORD_SIGNATURE, RHS_SIGNATURE,
+    FLIGHT_COMPUTER_SIGNATURE, PROPAGATE_BATCH_SIGNATURE, PROPAGATE_SIGNATURE, RECORD_SIGNATURE, RHS_LANES_SIGNATURE,
+    RHS_SIGNATURE,
 )
 
 _F8 = nt.float64
@@ -63,6 +64,7 @@ FLIGHT_COMPUTER_ARGS = numba_types(FLIGHT_COMPUTER_SIGNATURE)
 RECORD_ARGS = numba_types(RECORD_SIGNATURE)
 PROPAGATE_ARGS = numba_types(PROPAGATE_SIGNATURE)
 PROPAGATE_BATCH_ARGS = numba_types(PROPAGATE_BATCH_SIGNATURE)
+RHS_LANES_ARGS = numba_types(RHS_LANES_SIGNATURE)
 
 
 def _rhs_callees():
@@ -176,10 +178,13 @@ def _not_a_child() -> bool:
     return multiprocessing.parent_process() is None
 
 
-def start() -> bool:
+def start(batch: bool = False) -> bool:
     """Begin compiling the flight kernels (idempotent). True when a child was forked.
 
-    Call it as early as possible in a command that will fly; :func:`finish` completes it."""
+    Call it as early as possible in a command that will fly; :func:`finish` completes it.
+    ``batch``: the lock-step batch will fly too; while the child compiles :func:`vehicle_rhs`,
+    this process compiles the batch's RHS (:func:`vehicle_rhs_lanes`, ~10 s) instead of waiting
+    (a campaign's first run: 26.5 -> ~20 s, docs/vehicle.md section 8)."""
     global _child_pid, _done, _cold, forked
     if _done or _child_pid is not None:
         return _child_pid is not None
@@ -217,6 +222,8 @@ def start() -> bool:
         _prop._record.compile(RECORD_ARGS)
         for dispatcher, args in _design_kernels():
             dispatcher.compile(args)
+        if batch and is_cached(_prop.propagate_batch, PROPAGATE_BATCH_ARGS) is False:
+            _rhs.vehicle_rhs_lanes.compile(RHS_LANES_ARGS)
     return True
 
 
@@ -237,10 +244,10 @@ def finish() -> None:
             _prop.propagate.compile(PROPAGATE_ARGS)
 
 
-def ensure() -> None:
+def ensure(batch: bool = False) -> None:
     """:func:`start` (once) then :func:`finish`: what the first propagation of a process calls."""
     if not _done:
-        start()
+        start(batch)
     finish()
 
 
@@ -253,7 +260,7 @@ def compile_flight() -> bool:
     batch = is_cached(_prop.propagate_batch, PROPAGATE_BATCH_ARGS) is False
     if not (one or batch):
         return False
-    ensure()
+    ensure(batch)
     with few_collections():
         if one:
             _prop.propagate.compile(PROPAGATE_ARGS)
