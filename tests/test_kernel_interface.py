@@ -73,7 +73,8 @@ def test_channel_columns_are_distinct_and_cover_the_recorded_row():
 def test_compiled_kernels_take_the_declared_arguments():
     from delta_sim.dynamics import precompile, propagate, vehicle_rhs
 
-    for fn, sig in ((vehicle_rhs.vehicle_rhs, ki.RHS_SIGNATURE), (propagate.propagate, ki.PROPAGATE_SIGNATURE),
+    for fn, sig in ((vehicle_rhs.vehicle_rhs, ki.RHS_SIGNATURE), (vehicle_rhs.vehicle_rhs_lanes, ki.RHS_LANES_SIGNATURE),
+                    (propagate.propagate, ki.PROPAGATE_SIGNATURE),
                     (propagate.propagate_batch, ki.PROPAGATE_BATCH_SIGNATURE),
                     (propagate.flight_computer, ki.FLIGHT_COMPUTER_SIGNATURE),
                     (propagate._record, ki.RECORD_SIGNATURE)):
