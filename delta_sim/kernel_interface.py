@@ -816,6 +816,21 @@ RHS_SIGNATURE = (
     Arg("mode", "i8", 0, "RHS_FULL or RHS_STAGE"),
 )
 
+#: a batch's vehicles (one row each), as the batch kernels take them
+_BATCH_VEHICLES = (
+    Arg("P", "f8", 2, "(N, VEHICLE)"),
+    Arg("TP", "f8", 3, "(N, tanks, TANK)"),
+    Arg("TT", "f8", 4, "(N, tanks, rows, SHAPE_TABLE)"),
+    Arg("aero", "f8", 3, "(N, rows, AERO_TABLE)"),
+    Arg("thr", "f8", 3, "(N, rows, THROTTLE_TABLE)"),
+    Arg("wind", "f8", 3, "(N, rows, WIND_TABLE)"),
+)
+#: the lock-step block's exchange (delta_sim.dynamics.vehicle_rhs.coupling_tanks)
+_LANES_EXCHANGE = (
+    Arg("Z", "f8", 1, "(LANES * CP_SIZE) the coupled core's exchange: the rigid body's"),
+    Arg("ZT", "f8", 1, "(LANES * CT_BLOCK * tanks) the tanks'"),
+)
+
 #: :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs_lanes`: one RK4 stage of a lock-step block
 RHS_LANES_SIGNATURE = (
     Arg("model", "i8", 0, "slosh model id"),
@@ -824,18 +839,12 @@ RHS_LANES_SIGNATURE = (
     Arg("ns", "i8", 0, "n_states"),
     Arg("nl", "i8", 0, "lanes in use (at most LANES)"),
     Arg("idx", "i8", 1, "(LANES,) each lane's vehicle"),
-    Arg("P", "f8", 2, "(N, VEHICLE)"),
-    Arg("TP", "f8", 3, "(N, tanks, TANK)"),
-    Arg("TT", "f8", 4, "(N, tanks, rows, SHAPE_TABLE)"),
-    Arg("aero", "f8", 3, "(N, rows, AERO_TABLE)"),
-    Arg("thr", "f8", 3, "(N, rows, THROTTLE_TABLE)"),
-    Arg("wind", "f8", 3, "(N, rows, WIND_TABLE)"),
+    *_BATCH_VEHICLES,
     Arg("DISC", "f8", 2, "(N, DISC + 2 nx) flight-computer states (the held commands)"),
     Arg("dX", "f8", 1, "out: (nl * n_states) the lanes' derivatives"),
     Arg("diag", "f8", 2, "(N, diag_size) diagnostics scratch"),
     Arg("ws", "f8", 2, "(N, ws_size) RHS workspace"),
-    Arg("Z", "f8", 1, "(LANES * CP_SIZE) the coupled core's exchange: the rigid body's"),
-    Arg("ZT", "f8", 1, "(LANES * CT_BLOCK * tanks) the tanks'"),
+    *_LANES_EXCHANGE,
 )
 
 PROPAGATE_SIGNATURE = (
@@ -848,12 +857,7 @@ PROPAGATE_SIGNATURE = (
     Arg("n_done", "i8", 1, "(N,) steps done"),
     Arg("n_total", "i8", 1, "(N,) steps to do"),
     Arg("h_last", "f8", 1, "(N,) length of the last step, s"),
-    Arg("P", "f8", 2, "(N, VEHICLE)"),
-    Arg("TP", "f8", 3, "(N, tanks, TANK)"),
-    Arg("TT", "f8", 4, "(N, tanks, rows, SHAPE_TABLE)"),
-    Arg("aero", "f8", 3, "(N, rows, AERO_TABLE)"),
-    Arg("thr", "f8", 3, "(N, rows, THROTTLE_TABLE)"),
-    Arg("wind", "f8", 3, "(N, rows, WIND_TABLE)"),
+    *_BATCH_VEHICLES,
     Arg("pitch", "f8", 3, "(N, rows, PITCH_TABLE)"),
     Arg("man", "f8", 3, "(N, rows, MANOEUVRE)"),
     Arg("ap_t", "f8", 2, "(N, points) autopilot schedule times, s"),
@@ -872,8 +876,7 @@ PROPAGATE_SIGNATURE = (
 #: :func:`delta_sim.dynamics.propagate.propagate_batch`: propagate's, then the lock-step scratch
 PROPAGATE_BATCH_SIGNATURE = PROPAGATE_SIGNATURE + (
     Arg("lanes", "f8", 2, "(7, LANES * n_states) the block's states, previous states and RK4 stages"),
-    Arg("Z", "f8", 1, "(LANES * CP_SIZE) the coupled core's exchange: the rigid body's"),
-    Arg("ZT", "f8", 1, "(LANES * CT_BLOCK * tanks) the tanks'"),
+    *_LANES_EXCHANGE,
     Arg("stops", "i8", 1, "(N,) the step each vehicle stops at in this call"),
     Arg("idx", "i8", 1, "(LANES,) the block's vehicles"),
 )
