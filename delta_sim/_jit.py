@@ -376,6 +376,8 @@ class _Splice:
         last = fn.body[-1]
         returns = isinstance(last, ast.Return)
         rest = fn.body[:-1] if returns else fn.body
+        if rest and isinstance(rest[0], ast.Expr) and isinstance(rest[0].value, ast.Constant):
+            rest = rest[1:]  # its docstring
         if any(isinstance(n, (ast.Return,) + _NO_SPLICE) for node in rest for n in ast.walk(node)):
             return None
         if returns and any(isinstance(n, _NO_SPLICE) for n in ast.walk(last)):
