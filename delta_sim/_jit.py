@@ -77,7 +77,8 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   are a call's (each argument evaluated once, before the body; the callee's locals its own;
   its globals the same module's), and a callee that would need more (a return before its last
   statement, keyword or default arguments, a scope of its own, a global the caller shadows
-  with a local) is left to numba's inliner, as is a call inside an expression.
+  with a local) is left to numba's inliner, as is a call inside an expression, a call of a
+  name the caller binds itself, and a kernel whose name the module binds again.
 """
 
 from __future__ import annotations
@@ -260,9 +261,9 @@ class _FuseMultiplyAdd(ast.NodeTransformer):
     def visit_Subscript(self, node):
         # an index is integer arithmetic (numba indexes by integers alone), which the helpers
         # would compute as written: it stays as written, so that numba types and lowers no call
-        # for it (~270 of the RHS's multiply-adds were its exchange's indices, f * stride + m:
-        # ~1 s of its cold compilation). A call inside an index, int(a * b + c), may take
-        # floats: it is rewritten as anywhere else.
+        # for it (~270 of the RHS's multiply-adds were its exchange's indices, f * stride + m).
+        # A call, a comparison or a conditional inside an index, int(a * b + c), may be of
+        # floats: it is rewritten as anywhere else (_InIndex).
         node.value = self.visit(node.value)
         node.slice = _InIndex(self).visit(node.slice)
         return node
@@ -290,8 +291,9 @@ class _FuseMultiplyAdd(ast.NodeTransformer):
 
 
 class _InIndex(ast.NodeTransformer):
-    """An index's own arithmetic left as written; the calls and subscripts in it handed back to
-    :class:`_FuseMultiplyAdd` (``x[int(a * b + c)]``, ``x[y[i * n + j]]``)."""
+    """An index's own arithmetic left as written; the calls, subscripts, comparisons,
+    conditionals and boolean operations in it handed back to :class:`_FuseMultiplyAdd`
+    (``x[int(a * b + c)]``, ``x[y[i * n + j]]``, ``x[0 if a * b + c > 0.0 else 1]``)."""
 
     def __init__(self, outer: _FuseMultiplyAdd):
         self.outer = outer
@@ -302,15 +304,50 @@ class _InIndex(ast.NodeTransformer):
     def visit_Subscript(self, node):
         return self.outer.visit(node)
 
+    # a comparison, a conditional or a boolean operation in an index may be of floats
+    # (x[0 if a * b + c >= 0.0 else 1]): rewritten as anywhere else
+    visit_Compare = visit_IfExp = visit_BoolOp = visit_Call
+
 
 def _is_inline_kernel(fn: ast.FunctionDef) -> bool:
-    """Whether a top-level definition is decorated ``@kernel(inline=True)``."""
-    for d in fn.decorator_list:
-        if (isinstance(d, ast.Call) and isinstance(d.func, ast.Name) and d.func.id == "kernel"
-                and any(k.arg == "inline" and isinstance(k.value, ast.Constant) and k.value.value is True
-                        for k in d.keywords)):
-            return True
-    return False
+    """Whether a top-level definition is decorated ``@kernel(inline=True)`` (and by nothing else)."""
+    if len(fn.decorator_list) != 1:
+        return False
+    d = fn.decorator_list[0]
+    return (isinstance(d, ast.Call) and isinstance(d.func, ast.Name) and d.func.id == "kernel"
+            and any(k.arg == "inline" and isinstance(k.value, ast.Constant) and k.value.value is True
+                    for k in d.keywords))
+
+
+def _module_bindings(stmt) -> set:
+    """The module-level names a top-level statement binds (definitions, assignments, imports;
+    not the names bound inside the functions or classes it defines)."""
+    names = set()
+    todo = [stmt]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.add(node.name)
+            continue
+        if isinstance(node, ast.Lambda):
+            continue
+        if isinstance(node, ast.Name) and isinstance(node.ctx, (ast.Store, ast.Del)):
+            names.add(node.id)
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            names.update((a.asname or a.name).split(".")[0] for a in node.names)
+        todo.extend(ast.iter_child_nodes(node))
+    return names
+
+
+def _inlinable(tree: ast.Module) -> dict:
+    """The module's inline kernels that a call by name reaches: decorated ``@kernel(inline=True)``
+    and bound by no other top-level statement (a later ``def``, assignment or import of the same
+    name would be what a call finds)."""
+    found = {}
+    for stmt in tree.body:
+        for name in _module_bindings(stmt):
+            found[name] = stmt if isinstance(stmt, ast.FunctionDef) and stmt.name == name and name not in found else None
+    return {name: fn for name, fn in found.items() if fn is not None and _is_inline_kernel(fn)}
 
 
 _NO_SPLICE = (ast.Lambda, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Global, ast.Nonlocal,
@@ -340,16 +377,30 @@ class _Splice:
     assigned to the call's target. A call in any other place, or of a callee that returns
     before its last statement, takes keyword or default arguments, or defines a scope of its
     own, is left to numba's inliner; so is a callee that reads a global the caller has a
-    local of the same name for."""
+    local of the same name for, and a call of a name the caller binds (a parameter holding
+    another function). The renamed names start with a prefix no name of the caller or the
+    callees starts with."""
 
     def __init__(self, inlinable: dict, caller: ast.FunctionDef):
         self.inlinable = inlinable
-        self.caller_locals = {a.arg for a in caller.args.args} | _stored_names(caller.body)
+        a = caller.args
+        params = a.posonlyargs + a.args + a.kwonlyargs + [x for x in (a.vararg, a.kwarg) if x is not None]
+        self.caller_locals = {p.arg for p in params} | _stored_names(caller.body)
+        # names renamed apart start with a prefix no name of the caller's module starts with
+        taken = {n.id for n in ast.walk(caller) if isinstance(n, ast.Name)}
+        for fn in inlinable.values():
+            taken |= {n.id for n in ast.walk(fn) if isinstance(n, ast.Name)}
+        self.stem = "_s"
+        while any(t.startswith(self.stem) for t in taken):
+            self.stem += "_"
         self.count = 0
 
     def body(self, stmts: list, depth: int = 0) -> list:
         out = []
         for st in stmts:
+            if isinstance(st, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                out.append(st)  # a scope of its own: its calls are left to numba
+                continue
             for field in ("body", "orelse"):
                 inner = getattr(st, field, None)
                 if isinstance(inner, list) and inner and isinstance(inner[0], ast.stmt):
@@ -366,7 +417,7 @@ class _Splice:
         else:
             return None
         if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name) and call.func.id in self.inlinable
-                and not call.keywords and not any(isinstance(a, ast.Starred) for a in call.args) and depth < 8):
+                and call.func.id not in self.caller_locals and not call.keywords and not any(isinstance(a, ast.Starred) for a in call.args) and depth < 8):
             return None
         fn = self.inlinable[call.func.id]
         a = fn.args
@@ -389,7 +440,7 @@ class _Splice:
         if free & self.caller_locals:
             return None
         self.count += 1
-        prefix = f"_s{self.count}_"
+        prefix = f"{self.stem}{self.count}_"
         new = [ast.copy_location(ast.Assign([ast.Name(prefix + p, ast.Store())], arg), st)
                for p, arg in zip(params, call.args)]
         rename = _Rename(names, prefix)
@@ -522,7 +573,7 @@ def _translate(filename: str, text: str, digest: str, name: str, first: int, fla
         for node in tree.body:
             if isinstance(node, ast.FunctionDef):
                 defs[min([node.lineno] + [d.lineno for d in node.decorator_list])] = node
-        inlinable = {fn.name: fn for fn in defs.values() if _is_inline_kernel(fn)}
+        inlinable = _inlinable(tree)
         parsed = (digest, defs, inlinable)
         _PARSED[filename] = parsed
     fn = parsed[1].get(first)

@@ -313,3 +313,76 @@ def test_the_rhs_is_one_spliced_function():
             "rhs_tail", "solve6_coupled"} <= inline
     for root in (R.vehicle_rhs, R.vehicle_rhs_lanes):
         assert not set(root.py_func.__code__.co_names) & inline, root
+
+
+# what the splice must not do (found in review): a plain call is what it replaces
+
+@kernel(inline=True)
+def _piece_inc(x):
+    return x + 1.0
+
+
+@kernel
+def _piece_dec(x):
+    return x - 1.0
+
+
+@kernel
+def _shadowing_caller(_piece_inc, x):
+    y = _piece_inc(x)  # the parameter, not the module's kernel
+    return y
+
+
+@kernel(inline=True)
+def _piece_rebound(x):
+    return x + 1.0
+
+
+@kernel
+def _rebound_caller(x):
+    y = _piece_rebound(x)  # the module's last binding of the name: the one below
+    return y
+
+
+@kernel
+def _piece_rebound(x):  # noqa: F811 (the rebinding is the point)
+    return x * 100.0
+
+
+@kernel(inline=True)
+def _piece_double(x):
+    x = x * 2.0
+    return x
+
+
+@kernel
+def _prefixed_caller(x):
+    _s1_x = 50.0  # named like a renamed local would be
+    y = _piece_double(x)
+    return y + _s1_x
+
+
+@kernel
+def _index_conditional(x, a, b, c):
+    return x[0 if a * b + c >= 0.0 else 1]
+
+
+@kernel
+def _index_hoisted(x, a, b, c):
+    t = a * b + c
+    return x[0 if t >= 0.0 else 1]
+
+
+def test_the_splice_replaces_only_what_a_call_would_reach():
+    for run in (lambda f, *a: f(*a), lambda f, *a: f.py_func(*a)):
+        assert run(_shadowing_caller, _piece_dec, 5.0) == 4.0
+        assert run(_rebound_caller, 2.0) == 200.0
+        assert run(_prefixed_caller, 3.0) == 56.0
+    assert "_piece_rebound" in _rebound_caller.py_func.__code__.co_names
+    assert "_piece_double" not in _prefixed_caller.py_func.__code__.co_names  # spliced, renamed apart
+    # float arithmetic in an index's conditional is fused as anywhere else: 1 + 2^-30 times
+    # 1 - 2^-30 is 1 - 2^-60 exactly, which rounds to 1.0 unfused
+    x = np.array([10.0, 20.0])
+    a, b, c = 1 + 2.0 ** -30, 1 - 2.0 ** -30, -1.0
+    assert _index_conditional(x, a, b, c) == _index_hoisted(x, a, b, c) == 20.0
+    assert _index_conditional.py_func(x, a, b, c) == 20.0
