@@ -386,14 +386,21 @@ class _Splice:
         a = caller.args
         params = a.posonlyargs + a.args + a.kwonlyargs + [x for x in (a.vararg, a.kwarg) if x is not None]
         self.caller_locals = {p.arg for p in params} | _stored_names(caller.body)
-        # names renamed apart start with a prefix no name of the caller's module starts with
-        taken = {n.id for n in ast.walk(caller) if isinstance(n, ast.Name)}
-        for fn in inlinable.values():
-            taken |= {n.id for n in ast.walk(fn) if isinstance(n, ast.Name)}
-        self.stem = "_s"
-        while any(t.startswith(self.stem) for t in taken):
-            self.stem += "_"
+        self.caller = caller
+        self.stem = None  # the renaming's prefix, chosen at the first splice (_prefix)
         self.count = 0
+
+    def _prefix(self) -> str:
+        """``_s<n>_``, with as many underscores after the ``s`` as make it the start of no name
+        in the caller or the module's inline kernels."""
+        if self.stem is None:
+            taken = {n.id for fn in [self.caller, *self.inlinable.values()] for n in ast.walk(fn)
+                     if isinstance(n, ast.Name)}
+            self.stem = "_s"
+            while any(t.startswith(self.stem) for t in taken):
+                self.stem += "_"
+        self.count += 1
+        return f"{self.stem}{self.count}_"
 
     def body(self, stmts: list, depth: int = 0) -> list:
         out = []
@@ -439,8 +446,7 @@ class _Splice:
         free = {n.id for n in ast.walk(fn) if isinstance(n, ast.Name) and n.id not in names}
         if free & self.caller_locals:
             return None
-        self.count += 1
-        prefix = f"{self.stem}{self.count}_"
+        prefix = self._prefix()
         new = [ast.copy_location(ast.Assign([ast.Name(prefix + p, ast.Store())], arg), st)
                for p, arg in zip(params, call.args)]
         rename = _Rename(names, prefix)
