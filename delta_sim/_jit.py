@@ -40,9 +40,10 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   (:func:`fused_source`) with those expressions turned into calls of the five helpers of
   :data:`FUSED`. numba compiles each to the ``llvm.fma`` intrinsic for fusable numbers (the
   operands converted to float64, then negated where the form needs it) and to its own
-  operations otherwise (an index is left as written: numba indexes by integers alone). In Python (a kernel's ``py_func``, which a few conversions call) they
-  round once in exact arithmetic, with IEEE's zeros, infinities and NaN, so the twin gives the
-  compiled kernel's bits. numba calls them rather than inlining them (inlined by numba, the
+  operations otherwise (an index is left as written: numba indexes by integers alone). In
+  Python (a kernel's ``py_func``, which a few conversions call) they round once in exact
+  arithmetic, with IEEE's zeros, infinities and NaN, so the twin gives the compiled kernel's
+  bits. numba calls them rather than inlining them (inlined by numba, the
   ~500 call sites cost ~5 s of a cold start); LLVM inlines the calls. An ``x[i] += a * b``
   whose index calls a function is left as written (its index would be evaluated twice). The
   translations are kept on disk beside numba's cache of each module (:func:`_translated`):
@@ -343,10 +344,11 @@ def _inlinable(tree: ast.Module) -> dict:
     """The module's inline kernels that a call by name reaches: decorated ``@kernel(inline=True)``
     and bound by no other top-level statement (a later ``def``, assignment or import of the same
     name would be what a call finds)."""
-    found = {}
+    found = {}  # name -> its one binding, the definition; None once bound twice or otherwise
     for stmt in tree.body:
         for name in _module_bindings(stmt):
-            found[name] = stmt if isinstance(stmt, ast.FunctionDef) and stmt.name == name and name not in found else None
+            only = name not in found and isinstance(stmt, ast.FunctionDef) and stmt.name == name
+            found[name] = stmt if only else None
     return {name: fn for name, fn in found.items() if fn is not None and _is_inline_kernel(fn)}
 
 
@@ -423,8 +425,10 @@ class _Splice:
             call, target = st.value, st.targets[0]
         else:
             return None
-        if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name) and call.func.id in self.inlinable
-                and call.func.id not in self.caller_locals and not call.keywords and not any(isinstance(a, ast.Starred) for a in call.args) and depth < 8):
+        if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name)
+                and call.func.id in self.inlinable and call.func.id not in self.caller_locals
+                and not call.keywords and not any(isinstance(a, ast.Starred) for a in call.args)
+                and depth < 8):  # (a kernel that calls itself: numba's to refuse)
             return None
         fn = self.inlinable[call.func.id]
         a = fn.args

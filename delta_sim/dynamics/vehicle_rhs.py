@@ -909,7 +909,7 @@ def rhs_forces(t, s, P, TP, aero, thr, diag, ws, full, Z, lane, stride, env, mas
 
 
 @kernel(inline=True)
-def rhs_tanks(s, P, TP, ws, full, ZT, lane, stride, gbar_qs, nt):
+def rhs_tanks(s, TP, ws, full, ZT, lane, stride, gbar_qs, nt):
     """The fourth part of :func:`vehicle_rhs`: each tank's slosh parameters (frequency,
     apparent gravity, damping) and state, written into lane ``lane`` of the core's tank
     exchange ``ZT`` (a TANK_COUPLING block per tank, tank k's entry f at ``ZT[(k * CT_BLOCK +
@@ -1233,7 +1233,7 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     env = rhs_environment(s, P, wind, ws, nt)
     mass = rhs_mass(model, s, P, TP, TT, ws, full, nt)
     gbar_qs = rhs_forces(t, s, P, TP, aero, thr, diag, ws, full, Z, 0, 1, env, mass, nt)
-    rhs_tanks(s, P, TP, ws, full, ZT, 0, 1, gbar_qs, nt)
+    rhs_tanks(s, TP, ws, full, ZT, 0, 1, gbar_qs, nt)
     coupling_tanks(model, Z, ZT, 1, 1, nt)
     coupling_solve(Z, ZT, 1, 1, nt)
     rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, 0, 1, nt)
@@ -1264,7 +1264,7 @@ def vehicle_rhs_lanes(model, t, X, ns, nl, idx, P, TP, TT, aero, thr, wind, DISC
         env = rhs_environment(x, Pi, wind[i], wsi, nt)
         mass = rhs_mass(model, x, Pi, TPi, TT[i], wsi, False, nt)
         gbar_qs = rhs_forces(t, x, Pi, TPi, aero[i], thr[i], diag[i], wsi, False, Z, m, LANES, env, mass, nt)
-        rhs_tanks(x, Pi, TPi, wsi, False, ZT, m, LANES, gbar_qs, nt)
+        rhs_tanks(x, TPi, wsi, False, ZT, m, LANES, gbar_qs, nt)
     # the model a constant in a copy: its branches folded, the loops over the lanes vectorised
     # (the campaign's pair, Bauer and the pendulum; the other models' tank terms one lane at a
     # time); the solve, the same for every model, across the lanes
