@@ -67,6 +67,15 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   still compiles it as a normal function. (numba's inliner refuses a call with ~40 scalar
   arguments: ``solve6_coupled`` takes its matrix and right-hand side as two tuples. Inlining
   ``tank_fill_rates`` was measured and made the flight 1.3 M instructions dearer.)
+* ``llvm_inline=True`` (numba's ``forceinline``) for a part of a large kernel: compiled on its
+  own, as a function of its own with its own cache entry, and marked ``alwaysinline``, so that
+  LLVM inlines it into each caller when the caller is linked. The machine code is that of one
+  function, as with splicing (below), but numba types and lowers each part separately, so
+  the parts of one kernel can be compiled in two processes at once and each compilation is
+  smaller: the RHS's seven parts (:mod:`delta_sim.dynamics.vehicle_rhs`) made a cold
+  ``delta-sim fly`` ~1.5 s shorter (docs/vehicle.md section 8, thirteenth pass). A part
+  called with a constant argument (a lane, a stride, a model id) is compiled for that
+  constant, as when it was written out in its caller.
 * **Splicing.** An inline kernel called as a statement (``f(...)``, ``x = f(...)``,
   ``a, b = f(...)``) by a kernel of the same module is spliced into the caller's source when
   it is translated (:class:`_Splice`): the callee's arguments bound to its parameters in the
@@ -606,11 +615,16 @@ def _translation_file(filename: str):
     return cache_dir(src.parent, numba_cache_root()) / f"{src.stem}.fused.{tag}.bin"
 
 
-def kernel_options(*, refcount: bool = True, python_entry: bool = True, inline: bool = False) -> dict:
+def kernel_options(*, refcount: bool = True, python_entry: bool = True, inline: bool = False,
+                   llvm_inline: bool = False) -> dict:
     """The numba options :func:`kernel` passes for these choices."""
+    if inline and llvm_inline:
+        raise ValueError("a kernel is inlined by numba (inline) or by LLVM (llvm_inline), not both")
     opts = dict(BASE_OPTIONS)
     if inline:
         opts["inline"] = "always"
+    if llvm_inline:
+        opts["forceinline"] = True
     if not refcount:
         opts["_nrt"] = False
     if not python_entry:
@@ -618,9 +632,10 @@ def kernel_options(*, refcount: bool = True, python_entry: bool = True, inline: 
     return opts
 
 
-def kernel(fn=None, *, refcount: bool = True, python_entry: bool = True, inline: bool = False):
+def kernel(fn=None, *, refcount: bool = True, python_entry: bool = True, inline: bool = False,
+           llvm_inline: bool = False):
     """``numba.njit`` with the package's options (module docstring); bare or with arguments."""
-    opts = kernel_options(refcount=refcount, python_entry=python_entry, inline=inline)
+    opts = kernel_options(refcount=refcount, python_entry=python_entry, inline=inline, llvm_inline=llvm_inline)
 
     def compile_(f):
         if not python_entry and not f.__name__.startswith("_"):

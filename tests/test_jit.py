@@ -302,17 +302,59 @@ def test_inline_kernels_of_the_same_module_are_spliced_into_their_caller():
     assert _spliced_caller.py_func(2.0, out) == want and out[0] == 40.0
 
 
-def test_the_rhs_is_one_spliced_function():
-    # vehicle_rhs and the batch's vehicle_rhs_lanes call no inline kernel of their own module:
-    # each is one function for numba (its inliner's cost is the callee's blocks times its
-    # variables: the RHS in parts took ~3.8 s of a cold start through it, docs/vehicle.md §8)
+_RHS_PARTS = ("rhs_environment", "rhs_mass", "rhs_forces", "rhs_tanks", "coupling_tanks", "coupling_solve",
+              "rhs_tail")
+
+
+def test_the_rhs_parts_are_kernels_llvm_inlines():
+    # vehicle_rhs and the batch's vehicle_rhs_lanes call seven parts, each a kernel of its own
+    # that LLVM inlines (numba compiles them separately: in two processes on a cold start,
+    # docs/vehicle.md section 8, thirteenth pass); the inline kernels the parts call are
+    # spliced into them, so numba's inliner does not copy them either
     from delta_sim.dynamics import vehicle_rhs as R
+    for name in _RHS_PARTS:
+        opts = getattr(R, name).targetoptions
+        assert opts.get("forceinline") is True and opts.get("_nrt") is False, name
+    for root in (R.vehicle_rhs, R.vehicle_rhs_lanes):
+        assert set(_RHS_PARTS) <= set(root.py_func.__code__.co_names), root
     src = Path(R.__file__).read_text()
     inline = {f.name for f in ast.parse(src).body if isinstance(f, ast.FunctionDef) and _jit._is_inline_kernel(f)}
-    assert {"rhs_environment", "rhs_mass", "rhs_forces", "rhs_tanks", "coupling_tanks", "coupling_solve",
-            "rhs_tail", "solve6_coupled"} <= inline
-    for root in (R.vehicle_rhs, R.vehicle_rhs_lanes):
-        assert not set(root.py_func.__code__.co_names) & inline, root
+    assert {"tank_forcing", "tank_coupling_add", "solve6_coupled", "load_system"} <= inline
+    for name in _RHS_PARTS + ("vehicle_rhs", "vehicle_rhs_lanes"):
+        assert not set(getattr(R, name).py_func.__code__.co_names) & inline, name
+
+
+# a function LLVM would not inline by itself (~200 dependent operations: over its threshold)
+_LLVM_PIECE = "def _llvm_piece(x, y):\n    a = x\n" + "".join(
+    f"    a = (a * y + {k}.0) / (a + {k}.5)\n" for k in range(100)) + "    return a\n"
+_NS: dict = {}
+exec(_LLVM_PIECE, _NS)
+_llvm_piece = _NS["_llvm_piece"]
+
+
+def _llvm_caller(piece):
+    def caller(x):
+        return piece(x, 3.0) - piece(x, 5.0)
+    return caller
+
+
+def test_llvm_inline_kernels_are_compiled_alone_and_inlined_by_llvm():
+    """``llvm_inline``: numba's ``forceinline``; the caller's optimised code calls nothing
+    (compiled here without the cache: a cached library cannot be inspected)."""
+    from numba import njit
+    from numba.core import types
+    with pytest.raises(ValueError, match="not both"):
+        _jit.kernel_options(inline=True, llvm_inline=True)
+    for forced in (True, False):
+        opts = dict(_jit.kernel_options(llvm_inline=forced), cache=False)
+        assert opts.get("forceinline", False) is forced
+        piece = njit(**opts)(_llvm_piece)
+        caller = njit(**dict(BASE_OPTIONS, cache=False))(_llvm_caller(piece))
+        assert caller(2.0) == _llvm_caller(_llvm_piece)(2.0)
+        ir = caller.inspect_llvm((types.float64,))
+        body = ir[ir.index("define"):]
+        calls_piece = any("call" in line and "_llvm_piece" in line for line in body.splitlines())
+        assert calls_piece is not forced, forced
 
 
 # what the splice must not do (found in review): a plain call is what it replaces

@@ -18,7 +18,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 _FLY = textwrap.dedent("""
-    import hashlib, json
+    import hashlib, json, os
     import numpy as np
     from numba.core.types import unliteral
     from delta_sim.dynamics import precompile, propagate, vehicle_rhs
@@ -31,6 +31,12 @@ _FLY = textwrap.dedent("""
     # what the autopilot's design then calls from Python (compiled ahead in the parent)
     from delta_sim.control.vehicle_points import plant_points_from_vehicle
     plant_points_from_vehicle(veh, [1.0], trajectory=res)
+    # the RHS's parts inlined into it by LLVM (inspectable where this process compiled it)
+    parts = ("rhs_environment", "rhs_mass", "rhs_forces", "rhs_tanks", "coupling_tanks", "coupling_solve", "rhs_tail")
+    calls = None
+    if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0":
+        ir = vehicle_rhs.vehicle_rhs.inspect_llvm(precompile.RHS_ARGS)
+        calls = sorted(p for p in parts for line in ir.splitlines() if "call " in line and p in line)
     h = hashlib.sha256()
     for r in [res] + batch:
         for k in sorted(r.channels):
@@ -38,6 +44,7 @@ _FLY = textwrap.dedent("""
     print(json.dumps({
         "forked": precompile.forked,
         "hash": h.hexdigest(),
+        "rhs_calls_parts": calls,
         "rhs_cache_hits": sum(vehicle_rhs.vehicle_rhs.stats.cache_hits.values()),
         "signatures_match": (
             vehicle_rhs.vehicle_rhs.signatures == [precompile.RHS_ARGS]
@@ -47,7 +54,7 @@ _FLY = textwrap.dedent("""
             # (the batch's RHS adds copies for a constant model id: the same types, literal)
             and all(args in d.signatures
                     and all(list(map(unliteral, g)) == list(map(unliteral, args)) for g in d.signatures)
-                    for d, args in precompile._rhs_callees())
+                    for d, args in precompile._rhs_callees() + precompile._rhs_parts())
             and all(d.signatures == [args] for d, args in precompile._design_kernels())
             and vehicle_rhs.vehicle_rhs_lanes.signatures == [precompile.RHS_LANES_ARGS]
             and propagate.propagate_batch.signatures == [precompile.PROPAGATE_BATCH_ARGS]),
@@ -68,6 +75,7 @@ def test_cold_parallel_start_compiles_the_same_flight(tmp_path):
     assert par["rhs_cache_hits"] == 1 and ser["rhs_cache_hits"] == 0
     assert par["signatures_match"] and ser["signatures_match"]
     assert par["hash"] == ser["hash"]
+    assert ser["rhs_calls_parts"] == []  # one function: every part inlined by LLVM
     # the same cache, now warm: nothing is forked and the flight is the same
     warm = _fly(tmp_path / "par")
     assert not warm["forked"] and warm["hash"] == par["hash"]

@@ -6,8 +6,9 @@ time is one chain: the slosh, environment and vehicle kernels, then :func:`vehic
 flight computer and recorder (~1.5 s), and whatever the caller does before its first flight
 (``delta-sim fly`` imports python-control, ~1.5 s, and reads the vehicle), do not depend
 on that chain. So, when the cache lacks the flight kernels, :func:`start` forks a child that
-compiles :func:`vehicle_rhs` into the cache while this process compiles the RHS's callees
-(the child then finds them cached), the flight computer, the recorder and the kernels the
+compiles :func:`vehicle_rhs` (its parts first, each a kernel of its own) into the cache while
+this process compiles the RHS's callees and its last part (the child then finds them
+cached), the flight computer, the recorder and the kernels the
 autopilot design calls, and then goes on with its own work; :func:`finish` (called by
 :meth:`delta_sim.sim.Prepared.run` before the first propagation) waits for the child, and
 numba then loads :func:`vehicle_rhs` from the cache while it compiles :func:`propagate`.
@@ -98,6 +99,20 @@ def _rhs_callees():
               (vm.on_axis_terms, (_F8,) * 7),
               (_rhs.sin_cos, (_F8,)), (thrust_and_flow, (_F8,) * 5))
     return first + second
+
+
+def _rhs_parts():
+    """The compiled parts of :func:`vehicle_rhs` (each inlined into it by LLVM) that this
+    process compiles after the callees, with their argument types as the RHS calls them (a
+    constant lane and stride: literal): the last part, :func:`rhs_tail` (~0.5 s), which the
+    child's typing of the RHS reaches last. This process has its own work after :func:`start`
+    (``delta-sim fly``: ~1.5 s of imports and setup before the first flight), so it takes no
+    more: with the core's solve as well, a cold fly took longer, the child waiting for nothing
+    and this process's setup starting later (docs/vehicle.md section 8, thirteenth pass)."""
+    vec = nt.Array(_F8, 1, "C")
+    table = nt.Array(_F8, 2, "C")
+    lane, stride = nt.literal(0), nt.literal(1)
+    return ((_rhs.rhs_tail, (vec, vec, table, _F8, _F8, _F8, vec, vec, vec, nt.boolean, vec, vec, lane, stride, _I8)),)
 
 
 @contextlib.contextmanager
@@ -216,7 +231,7 @@ def start(batch: bool = False) -> bool:
     atexit.register(_abandon)
     # meanwhile, here: the RHS's callees, then the kernels that do not need the RHS
     with few_collections():
-        for dispatcher, args in _rhs_callees():
+        for dispatcher, args in _rhs_callees() + _rhs_parts():
             dispatcher.compile(args)
         _prop.flight_computer.compile(FLIGHT_COMPUTER_ARGS)
         _prop._record.compile(RECORD_ARGS)

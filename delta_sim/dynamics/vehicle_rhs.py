@@ -519,7 +519,7 @@ def actuator_rates(P, cmd_p, cmd_y, cmd_r, dlp, dly, trl):
             P[P_ROLL_BW] * (min(max(cmd_r, -tl), tl) - trl))
 
 
-@kernel(inline=True)
+@kernel(refcount=False, llvm_inline=True)
 def rhs_environment(s, P, wind, ws, nt):
     """The first part of :func:`vehicle_rhs`: the position on the rotating Earth, the
     atmosphere and the wind. Returns (sin and cos of the geodetic latitude, the geodetic
@@ -560,7 +560,7 @@ def rhs_environment(s, P, wind, ws, nt):
     return sl, cl, alt, temp, p_amb, rho, a_snd, wix, wiy, wiz
 
 
-@kernel(inline=True)
+@kernel(refcount=False, llvm_inline=True)
 def rhs_mass(model, s, P, TP, TT, ws, full, nt):
     """The second part of :func:`vehicle_rhs`: the tanks' fill (their workspace entries) and
     the rigid body's mass properties, or the previous call's when every tank's liquid mass is
@@ -656,7 +656,7 @@ def rhs_mass(model, s, P, TP, TT, ws, full, nt):
     return m_r, ms_tot, xcg, iyy, izz, same
 
 
-@kernel(inline=True)
+@kernel(refcount=False, llvm_inline=True)
 def rhs_forces(t, s, P, TP, aero, thr, diag, ws, full, Z, lane, stride, env, mass, nt):
     """The third part of :func:`vehicle_rhs`: gravity, the rotation, the aerodynamic, thrust
     and variable-mass forces and moments on the rigid body, written into lane ``lane`` of the
@@ -908,7 +908,7 @@ def rhs_forces(t, s, P, TP, aero, thr, diag, ws, full, Z, lane, stride, env, mas
     return gbar_qs
 
 
-@kernel(inline=True)
+@kernel(refcount=False, llvm_inline=True)
 def rhs_tanks(s, TP, ws, full, ZT, lane, stride, gbar_qs, nt):
     """The fourth part of :func:`vehicle_rhs`: each tank's slosh parameters (frequency,
     apparent gravity, damping) and state, written into lane ``lane`` of the core's tank
@@ -993,7 +993,7 @@ def store_system(Z, m, stride, a, b):
     Z[q], Z[q + stride], Z[q + 2 * stride], Z[q + 3 * stride], Z[q + 4 * stride], Z[q + 5 * stride] = b
 
 
-@kernel(inline=True)
+@kernel(refcount=False, llvm_inline=True)
 def coupling_tanks(model, Z, ZT, nl, stride, nt):
     """The coupled core of :func:`vehicle_rhs`, first part, for lanes ``0 .. nl - 1`` of the
     exchange ``Z`` (written by :func:`rhs_forces` and :func:`rhs_tanks`): each tank's affine
@@ -1042,7 +1042,7 @@ def coupling_tanks(model, Z, ZT, nl, stride, nt):
                 zk[CT_X0 * stride + m] = x0a
 
 
-@kernel(inline=True)
+@kernel(refcount=False, llvm_inline=True)
 def coupling_solve(Z, ZT, nl, stride, nt):
     """The coupled core, second part (after :func:`coupling_tanks`), for lanes ``0 .. nl -
     1``: the solve of the 6 x 6 system (:func:`solve6_coupled`), then each tank's slosh
@@ -1088,7 +1088,7 @@ def coupling_solve(Z, ZT, nl, stride, nt):
             zk[(CT_GAPP + 2) * stride + m] = gaz
 
 
-@kernel(inline=True)
+@kernel(refcount=False, llvm_inline=True)
 def rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, lane, stride, nt):
     """:func:`vehicle_rhs` after the coupled core: ``ds`` from the state and lane ``lane`` of the
     exchange ``Z``, ``ZT`` (:func:`coupling_solve`'s accelerations, :func:`rhs_forces`'s rotation, gravity,
@@ -1216,10 +1216,11 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     part reading it again cost 0.5 M instructions of a batch's flight). The head writes the
     core's inputs into an exchange, the last :func:`coupling_size` entries of ``ws`` (one
     lane, stride 1), the core its outputs, and the tail reads them. :func:`vehicle_rhs_lanes` runs the same parts on a
-    batch, the core across the lanes. The parts are called here as statements, so that
-    :mod:`delta_sim._jit` splices them into this function's source: numba compiles one
-    function, as it would have had the parts been written out here (its own inliner costs each
-    part's blocks times its variables: ~3.8 s of a cold start, docs/vehicle.md section 8).
+    batch, the core across the lanes. Each part is a kernel of its own that LLVM inlines here
+    (``llvm_inline``, :mod:`delta_sim._jit`): the machine code is one function, as if the parts
+    had been written out here, while numba compiles each part on its own, the parts of a cold
+    start in two processes at once (:mod:`delta_sim.dynamics.precompile`; docs/vehicle.md
+    section 8, thirteenth pass).
 
     Compiled without numba's reference counting (``_nrt=False``): it allocates nothing,
     and the per-call increments of its nine array arguments' reference counts (atomic
