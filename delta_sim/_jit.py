@@ -73,7 +73,7 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   function, as with splicing (below), but numba types and lowers each part separately, so
   the parts of one kernel can be compiled in two processes at once and each compilation is
   smaller: the RHS's seven parts (:mod:`delta_sim.dynamics.vehicle_rhs`) made a cold
-  ``delta-sim fly`` ~1.5 s shorter (docs/vehicle.md section 8, thirteenth pass). A part
+  ``delta-sim fly`` 1-2 s shorter (docs/vehicle.md section 8, thirteenth pass). A part
   called with a constant argument (a lane, a stride, a model id) is compiled for that
   constant, as when it was written out in its caller.
 * **Splicing.** An inline kernel called as a statement (``f(...)``, ``x = f(...)``,

@@ -2,7 +2,7 @@
 
 The first flight of a fresh installation compiles about forty numba functions. Most of that
 time is one chain: the slosh, environment and vehicle kernels, then :func:`vehicle_rhs`
-(~6.6 s on the 2-core box), then :func:`propagate`, which links it (~1.6 s). The
+and its seven parts (~6 s on the 2-core box), then :func:`propagate`, which links it (~1.6 s). The
 flight computer and recorder (~1.5 s), and whatever the caller does before its first flight
 (``delta-sim fly`` imports python-control, ~1.5 s, and reads the vehicle), do not depend
 on that chain. So, when the cache lacks the flight kernels, :func:`start` forks a child that
