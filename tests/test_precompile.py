@@ -54,7 +54,7 @@ _FLY = textwrap.dedent("""
             # (the batch's RHS adds copies for a constant model id: the same types, literal)
             and all(args in d.signatures
                     and all(list(map(unliteral, g)) == list(map(unliteral, args)) for g in d.signatures)
-                    for d, args in precompile._rhs_callees() + precompile._rhs_parts())
+                    for d, args in precompile._rhs_callees() + precompile._rhs_parts() + precompile._lanes_parts())
             and all(d.signatures == [args] for d, args in precompile._design_kernels())
             and vehicle_rhs.vehicle_rhs_lanes.signatures == [precompile.RHS_LANES_ARGS]
             and propagate.propagate_batch.signatures == [precompile.PROPAGATE_BATCH_ARGS]),
@@ -83,18 +83,21 @@ def test_cold_parallel_start_compiles_the_same_flight(tmp_path):
 
 def test_compile_flight_fills_the_cache_for_worker_processes(tmp_path):
     """What a campaign's parent does before starting its process pool: afterwards the cache
-    holds propagate (so every worker loads it), and a second call finds it warm."""
+    holds propagate (so every worker loads it), and a second call finds it warm. The child,
+    done with the one-vehicle RHS before this process is done with the batch's, compiled the
+    propagator too: this process loaded it."""
     code = textwrap.dedent("""
         import json
         from delta_sim.dynamics import precompile, propagate
         first = precompile.compile_flight()
         print(json.dumps({"first": first, "cached": precompile.is_cached(propagate.propagate, precompile.PROPAGATE_ARGS),
+                          "loaded": sum(propagate.propagate.stats.cache_hits.values()),
                           "second": precompile.compile_flight(), "forked": precompile.forked}))
     """)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "c"))
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=ROOT, check=True, capture_output=True, text=True)
     doc = json.loads(out.stdout.strip().splitlines()[-1])
-    assert doc == {"first": True, "cached": True, "second": False, "forked": True}
+    assert doc == {"first": True, "cached": True, "loaded": 1, "second": False, "forked": True}
 
 
 def test_few_collections_restores_the_collector():

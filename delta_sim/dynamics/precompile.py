@@ -43,7 +43,7 @@ from delta_sim.dynamics import propagate as _prop
 from delta_sim.dynamics import vehicle_rhs as _rhs
 
 from delta_sim.kernel_interface import (
-    FLIGHT_COMPUTER_SIGNATURE, PROPAGATE_BATCH_SIGNATURE, PROPAGATE_SIGNATURE, RECORD_SIGNATURE, RHS_LANES_SIGNATURE,
+    LANES, FLIGHT_COMPUTER_SIGNATURE, PROPAGATE_BATCH_SIGNATURE, PROPAGATE_SIGNATURE, RECORD_SIGNATURE, RHS_LANES_SIGNATURE,
     RHS_SIGNATURE,
 )
 
@@ -113,6 +113,20 @@ def _rhs_parts():
     table = nt.Array(_F8, 2, "C")
     lane, stride = nt.literal(0), nt.literal(1)
     return ((_rhs.rhs_tail, (vec, vec, table, _F8, _F8, _F8, vec, vec, vec, nt.boolean, vec, vec, lane, stride, _I8)),)
+
+
+def _lanes_parts():
+    """The parts of the batch's RHS (:func:`vehicle_rhs_lanes`, which compiles each part for
+    the batch's constants: the stride ``LANES``, the recorded diagnostics off) that the child
+    compiles after :func:`vehicle_rhs` while this process compiles the batch's RHS: the three
+    its typing reaches last (the tail, the solve, the tanks' terms for any model; the Bauer
+    and pendulum copies come first), so that this process finds them cached."""
+    vec = nt.Array(_F8, 1, "C")
+    table = nt.Array(_F8, 2, "C")
+    stride, off = nt.literal(LANES), nt.literal(False)
+    return ((_rhs.rhs_tail, (vec, vec, table, _F8, _F8, _F8, vec, vec, vec, off, vec, vec, _I8, stride, _I8)),
+            (_rhs.coupling_solve, (vec, vec, _I8, stride, _I8)),
+            (_rhs.coupling_tanks, (_I8, vec, vec, _I8, stride, _I8)))
 
 
 @contextlib.contextmanager
@@ -198,8 +212,10 @@ def start(batch: bool = False) -> bool:
 
     Call it as early as possible in a command that will fly; :func:`finish` completes it.
     ``batch``: the lock-step batch will fly too; while the child compiles :func:`vehicle_rhs`,
-    this process compiles the batch's RHS (:func:`vehicle_rhs_lanes`, ~10 s) instead of waiting
-    (a campaign's first run: 26.5 -> ~20 s, docs/vehicle.md section 8)."""
+    this process compiles the batch's RHS (:func:`vehicle_rhs_lanes`, ~9 s) instead of waiting,
+    and the child, once done, compiles the batch RHS's last parts (:func:`_lanes_parts`) and
+    then :func:`propagate` (a campaign's first run: 26.5 -> ~20 -> ~16 s, docs/vehicle.md
+    section 8)."""
     global _child_pid, _done, _cold, forked
     if _done or _child_pid is not None:
         return _child_pid is not None
@@ -210,6 +226,7 @@ def start(batch: bool = False) -> bool:
     if not _parallel_allowed() or is_cached(_rhs.vehicle_rhs, RHS_ARGS) is not False:
         _done = True
         return False
+    lanes = batch and is_cached(_prop.propagate_batch, PROPAGATE_BATCH_ARGS) is False
     sys.stdout.flush()
     sys.stderr.flush()
     try:
@@ -223,6 +240,10 @@ def start(batch: bool = False) -> bool:
             signal.signal(signal.SIGINT, signal.SIG_DFL)
             with few_collections():
                 _rhs.vehicle_rhs.compile(RHS_ARGS)
+                if lanes:  # then what this process's batch RHS reaches last, and the propagator
+                    for dispatcher, args in _lanes_parts():
+                        dispatcher.compile(args)
+                    _prop.propagate.compile(PROPAGATE_ARGS)
             code = 0
         finally:
             os._exit(code)
@@ -237,7 +258,7 @@ def start(batch: bool = False) -> bool:
         _prop._record.compile(RECORD_ARGS)
         for dispatcher, args in _design_kernels():
             dispatcher.compile(args)
-        if batch and is_cached(_prop.propagate_batch, PROPAGATE_BATCH_ARGS) is False:
+        if lanes:
             _rhs.vehicle_rhs_lanes.compile(RHS_LANES_ARGS)
     return True
 
