@@ -623,8 +623,10 @@ def kernel_options(*, refcount: bool = True, python_entry: bool = True, inline: 
     opts = dict(BASE_OPTIONS)
     if inline:
         opts["inline"] = "always"
-    if llvm_inline:
-        opts["forceinline"] = True
+    # always explicit: numba passes an unset forceinline down from the caller that compiles a
+    # kernel first, so the callees of an llvm_inline part would be forced inline too, or not,
+    # by the order of compilation (found in review)
+    opts["forceinline"] = llvm_inline
     if not refcount:
         opts["_nrt"] = False
     if not python_entry:

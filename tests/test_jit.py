@@ -309,8 +309,9 @@ _RHS_PARTS = ("rhs_environment", "rhs_mass", "rhs_forces", "rhs_tanks", "couplin
 def test_the_rhs_parts_are_kernels_llvm_inlines():
     # vehicle_rhs and the batch's vehicle_rhs_lanes call seven parts, each a kernel of its own
     # that LLVM inlines (numba compiles them separately: in two processes on a cold start,
-    # docs/vehicle.md section 8, thirteenth pass); the inline kernels the parts call are
-    # spliced into them, so numba's inliner does not copy them either
+    # docs/vehicle.md section 8, thirteenth pass); the same module's inline kernels the parts
+    # call are spliced into them (other modules' ones, US76, slosh_accel, the shaped-tank
+    # lookups, still go through numba's inliner)
     from delta_sim.dynamics import vehicle_rhs as R
     for name in _RHS_PARTS:
         opts = getattr(R, name).targetoptions
@@ -336,6 +337,29 @@ def _llvm_caller(piece):
     def caller(x):
         return piece(x, 3.0) - piece(x, 5.0)
     return caller
+
+
+def _calls_helper(helper):
+    def piece(x):
+        return helper(x, 3.0) + 1.0
+    return piece
+
+
+def test_the_callees_of_an_llvm_inline_kernel_are_not_forced_inline():
+    """numba passes an unset ``forceinline`` down to the callees a kernel compiles first:
+    :func:`kernel_options` sets it either way, so a helper compiled from inside an
+    ``llvm_inline`` part is an ordinary function (fails when the option is left unset)."""
+    from numba import njit
+    from numba.core import types
+    helper = njit(**dict(_jit.kernel_options(), cache=False))(_llvm_piece)
+    piece = njit(**dict(_jit.kernel_options(llvm_inline=True), cache=False))(_calls_helper(helper))
+    assert piece(2.0) == _llvm_piece(2.0, 3.0) + 1.0  # compiles the helper from inside the piece
+    for disp, sig, forced in ((piece, (types.float64,), True), (helper, (types.float64, types.float64), False)):
+        ir = disp.inspect_llvm(sig)
+        attrs = {line.split("=")[0].strip(): line for line in ir.splitlines() if line.startswith("attributes #")}
+        defs = [line for line in ir.splitlines() if line.startswith("define") and "cpython" not in line]
+        groups = {tok for line in defs for tok in line.split() if tok.startswith("#")}
+        assert any("alwaysinline" in attrs.get(f"attributes {g}", "") for g in groups) is forced, disp
 
 
 def test_llvm_inline_kernels_are_compiled_alone_and_inlined_by_llvm():

@@ -33,10 +33,15 @@ _FLY = textwrap.dedent("""
     plant_points_from_vehicle(veh, [1.0], trajectory=res)
     # the RHS's parts inlined into it by LLVM (inspectable where this process compiled it)
     parts = ("rhs_environment", "rhs_mass", "rhs_forces", "rhs_tanks", "coupling_tanks", "coupling_solve", "rhs_tail")
-    calls = None
+    def part_calls(disp, args):
+        ir = disp.inspect_llvm(args)
+        return sorted(p for p in parts for line in ir.splitlines() if "call " in line and p in line)
+    calls = lanes_calls = None
     if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0":
-        ir = vehicle_rhs.vehicle_rhs.inspect_llvm(precompile.RHS_ARGS)
-        calls = sorted(p for p in parts for line in ir.splitlines() if "call " in line and p in line)
+        calls = part_calls(vehicle_rhs.vehicle_rhs, precompile.RHS_ARGS)
+    if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0" or precompile.forked:
+        # (forked: the batch's RHS compiled here, two of its parts loaded from the child's cache)
+        lanes_calls = part_calls(vehicle_rhs.vehicle_rhs_lanes, precompile.RHS_LANES_ARGS)
     h = hashlib.sha256()
     for r in [res] + batch:
         for k in sorted(r.channels):
@@ -45,6 +50,7 @@ _FLY = textwrap.dedent("""
         "forked": precompile.forked,
         "hash": h.hexdigest(),
         "rhs_calls_parts": calls,
+        "lanes_calls_parts": lanes_calls,
         "rhs_cache_hits": sum(vehicle_rhs.vehicle_rhs.stats.cache_hits.values()),
         "signatures_match": (
             vehicle_rhs.vehicle_rhs.signatures == [precompile.RHS_ARGS]
@@ -76,6 +82,7 @@ def test_cold_parallel_start_compiles_the_same_flight(tmp_path):
     assert par["signatures_match"] and ser["signatures_match"]
     assert par["hash"] == ser["hash"]
     assert ser["rhs_calls_parts"] == []  # one function: every part inlined by LLVM
+    assert par["lanes_calls_parts"] == [] and ser["lanes_calls_parts"] == []  # cached parts too
     # the same cache, now warm: nothing is forked and the flight is the same
     warm = _fly(tmp_path / "par")
     assert not warm["forked"] and warm["hash"] == par["hash"]

@@ -11,7 +11,10 @@ this process compiles the RHS's callees and its last part (the child then finds 
 cached), the flight computer, the recorder and the kernels the
 autopilot design calls, and then goes on with its own work; :func:`finish` (called by
 :meth:`delta_sim.sim.Prepared.run` before the first propagation) waits for the child, and
-numba then loads :func:`vehicle_rhs` from the cache while it compiles :func:`propagate`.
+numba then loads :func:`vehicle_rhs` from the cache while it compiles :func:`propagate`. When
+the batch's kernels are cold too (``start(batch=True)``: a campaign's first run), this process
+compiles the batch's RHS meanwhile, and the child, done with its RHS first, compiles the batch
+RHS's last two parts and :func:`propagate` (this process then loads it).
 
 Both processes compile with the garbage collector set for it (:func:`few_collections`).
 
@@ -118,15 +121,22 @@ def _rhs_parts():
 def _lanes_parts():
     """The parts of the batch's RHS (:func:`vehicle_rhs_lanes`, which compiles each part for
     the batch's constants: the stride ``LANES``, the recorded diagnostics off) that the child
-    compiles after :func:`vehicle_rhs` while this process compiles the batch's RHS: the three
-    its typing reaches last (the tail, the solve, the tanks' terms for any model; the Bauer
-    and pendulum copies come first), so that this process finds them cached."""
+    compiles after :func:`vehicle_rhs` while this process compiles the batch's RHS: the two
+    its typing reaches last, the tail and the solve, so that this process finds them cached.
+
+    Not the tanks' terms for any model, which this process's typing reaches right after its
+    Bauer and pendulum copies of the same part: numba's cache index has no lock, and two
+    processes saving different specialisations of one function within milliseconds of each
+    other could leave the index naming one's code for the other's types (found in review).
+    Each part's specialisations are saved by one process, or seconds apart: the child saves
+    the one-vehicle ones during its RHS (up to ~6 s after the fork) and these two, whose
+    other specialisations this process saved in :func:`start` or never does; this process
+    saves the batch's others from ~6 s on."""
     vec = nt.Array(_F8, 1, "C")
     table = nt.Array(_F8, 2, "C")
     stride, off = nt.literal(LANES), nt.literal(False)
     return ((_rhs.rhs_tail, (vec, vec, table, _F8, _F8, _F8, vec, vec, vec, off, vec, vec, _I8, stride, _I8)),
-            (_rhs.coupling_solve, (vec, vec, _I8, stride, _I8)),
-            (_rhs.coupling_tanks, (_I8, vec, vec, _I8, stride, _I8)))
+            (_rhs.coupling_solve, (vec, vec, _I8, stride, _I8)))
 
 
 @contextlib.contextmanager
@@ -213,8 +223,8 @@ def start(batch: bool = False) -> bool:
     Call it as early as possible in a command that will fly; :func:`finish` completes it.
     ``batch``: the lock-step batch will fly too; while the child compiles :func:`vehicle_rhs`,
     this process compiles the batch's RHS (:func:`vehicle_rhs_lanes`, ~9 s) instead of waiting,
-    and the child, once done, compiles the batch RHS's last parts (:func:`_lanes_parts`) and
-    then :func:`propagate` (a campaign's first run: 26.5 -> ~20 -> ~16 s, docs/vehicle.md
+    and the child, once done, compiles the batch RHS's last two parts (:func:`_lanes_parts`)
+    and then :func:`propagate` (a campaign's first run: 26.5 -> ~20 -> ~17 s, docs/vehicle.md
     section 8)."""
     global _child_pid, _done, _cold, forked
     if _done or _child_pid is not None:
