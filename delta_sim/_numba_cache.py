@@ -28,8 +28,11 @@ from delta_sim import files
 
 #: Sub-packages whose modules are, or are inlined into, numba-compiled code.
 COMPILED_PACKAGES = ("slosh", "environment", "vehicle", "dynamics", "analysis", "guidance")
-#: Top-level modules of compiled code inlined into the packages' kernels (the RK4 step).
-COMPILED_MODULES = ("integrate.py",)
+#: Top-level modules of compiled code inlined into the packages' kernels (the RK4 step), or
+#: whose constants the kernels freeze when they compile (the records' indices and sizes:
+#: numba keys a cache on the kernel's own file only, so an edit of a ``P_*`` index there
+#: would leave kernels reading the old slots; found in review)
+COMPILED_MODULES = ("integrate.py", "kernel_interface.py")
 #: Top-level modules that decide how that code is compiled (numba's cache key omits the options).
 COMPILE_MODULES = ("_jit.py",)
 #: Name of the file, in each compiled sub-package's cache directory, holding the sources' hash.

@@ -35,6 +35,12 @@ def test_caches_dropped_only_after_a_source_edit(tmp_path):
     (pkg / "slosh" / "models.py").write_text("A = 2\n")  # a kernel module another module inlines
     assert drop_stale_caches(pkg, cache_root="") is True
     assert not cache.exists()
+    cache.write_bytes(b"fresh")
+    assert drop_stale_caches(pkg, cache_root="") is False and cache.exists()
+    (pkg / "kernel_interface.py").write_text("P_MASS = 3\n")  # the records' indices the kernels freeze
+    assert drop_stale_caches(pkg, cache_root="") is True and not cache.exists()
+    cache.write_bytes(b"fresh")
+    assert drop_stale_caches(pkg, cache_root="") is False and cache.exists()
     (pkg / "cli.py").write_text("x = 1\n")  # outside the compiled packages: no effect
     cache.write_bytes(b"fresh")
     assert drop_stale_caches(pkg, cache_root="") is False and cache.exists()
