@@ -40,7 +40,8 @@ _FLY = textwrap.dedent("""
     if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0":
         calls = part_calls(vehicle_rhs.vehicle_rhs, precompile.RHS_ARGS)
     if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0" or precompile.forked:
-        # (forked: the batch's RHS compiled here, two of its parts loaded from the child's cache)
+        # (forked: the batch's RHS compiled here, two of its parts loaded from the child's cache
+        # when the child was first, as it usually is)
         lanes_calls = part_calls(vehicle_rhs.vehicle_rhs_lanes, precompile.RHS_LANES_ARGS)
     h = hashlib.sha256()
     for r in [res] + batch:
