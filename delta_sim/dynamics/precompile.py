@@ -104,6 +104,13 @@ def _rhs_callees():
     return first + second
 
 
+def _tail_types(full, lane, stride) -> tuple:
+    """:func:`rhs_tail`'s argument types, with the types its caller gives ``full``, ``lane``
+    and ``stride`` (literal where the caller passes a constant)."""
+    vec = nt.Array(_F8, 1, "C")
+    return (vec, vec, nt.Array(_F8, 2, "C"), _F8, _F8, _F8, vec, vec, vec, full, vec, vec, lane, stride, _I8)
+
+
 def _rhs_parts():
     """The compiled parts of :func:`vehicle_rhs` (each inlined into it by LLVM) that this
     process compiles after the callees, with their argument types as the RHS calls them (a
@@ -112,10 +119,7 @@ def _rhs_parts():
     (``delta-sim fly``: ~1.5 s of imports and setup before the first flight), so it takes no
     more: with the core's solve as well, a cold fly took longer, the child waiting for nothing
     and this process's setup starting later (docs/vehicle.md section 8, thirteenth pass)."""
-    vec = nt.Array(_F8, 1, "C")
-    table = nt.Array(_F8, 2, "C")
-    lane, stride = nt.literal(0), nt.literal(1)
-    return ((_rhs.rhs_tail, (vec, vec, table, _F8, _F8, _F8, vec, vec, vec, nt.boolean, vec, vec, lane, stride, _I8)),)
+    return ((_rhs.rhs_tail, _tail_types(nt.boolean, nt.literal(0), nt.literal(1))),)
 
 
 def _lanes_parts():
@@ -133,9 +137,8 @@ def _lanes_parts():
     other specialisations this process saved in :func:`start` or never does; this process
     saves the batch's others from ~6 s on."""
     vec = nt.Array(_F8, 1, "C")
-    table = nt.Array(_F8, 2, "C")
-    stride, off = nt.literal(LANES), nt.literal(False)
-    return ((_rhs.rhs_tail, (vec, vec, table, _F8, _F8, _F8, vec, vec, vec, off, vec, vec, _I8, stride, _I8)),
+    stride = nt.literal(LANES)
+    return ((_rhs.rhs_tail, _tail_types(nt.literal(False), _I8, stride)),
             (_rhs.coupling_solve, (vec, vec, _I8, stride, _I8)))
 
 
