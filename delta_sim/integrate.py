@@ -24,6 +24,14 @@ Table II.1.2), with the arithmetic in this order, which fixes the results bit fo
     k3 = f(t + h/2, x + (h/2) k2)
     k4 = f(t + h,   x + h k3)
     x <- x + (h/6) (k1 + 2 k2 + 2 k3 + k4)
+
+The four evaluations are one call of ``f`` in a loop over the stages, not four calls: a
+right-hand side that LLVM inlines (the flight's, :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs`)
+is then one copy of its code in the caller, not four (four copies made a cold start's
+compilation of the propagator 2.4 s longer; docs/vehicle.md section 8, fourteenth pass).
+The stage's time, input state and output are chosen in the loop; the arithmetic and its
+order are the tableau's above (``tests/test_integrate.py`` compares with the written-out
+steps bit for bit, and counts the copies).
 """
 
 from __future__ import annotations
@@ -43,16 +51,29 @@ def rk4_step(f, t, x, h, args, k1, k2, k3, k4, xt, k1_given=False):
     """
     n = x.shape[0]
     h2 = 0.5 * h
-    if not k1_given:
-        f(t, x, args, k1)
-    for j in range(n):
-        xt[j] = x[j] + h2 * k1[j]
-    f(t + h2, xt, args, k2)
-    for j in range(n):
-        xt[j] = x[j] + h2 * k2[j]
-    f(t + h2, xt, args, k3)
-    for j in range(n):
-        xt[j] = x[j] + h * k3[j]
-    f(t + h, xt, args, k4)
+    # one call site of f (module docstring): stage c evaluates f at (tc, xin) into ko
+    for c in range(1 if k1_given else 0, 4):
+        if c == 0:
+            tc = t
+            xin = x
+            ko = k1
+        else:
+            if c == 1:
+                a = h2
+                kp = k1
+                ko = k2
+            elif c == 2:
+                a = h2
+                kp = k2
+                ko = k3
+            else:
+                a = h
+                kp = k3
+                ko = k4
+            for j in range(n):
+                xt[j] = x[j] + a * kp[j]
+            tc = t + a
+            xin = xt
+        f(tc, xin, args, ko)
     for j in range(n):
         x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])

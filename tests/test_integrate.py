@@ -143,6 +143,57 @@ def test_duffing_is_bit_identical_to_the_hand_written_loop():
     assert hist[0, -1, 0] == a and hist[0, -1, 1] == v
 
 
+#: a constant the right-hand side below multiplies by: one in the compiled code per copy of it
+_MARK = 1.2345678901234567
+
+
+def _marked(t, x, args, out):
+    (c,) = args
+    out[0] = c * x[0] * _MARK
+
+
+def _marked_steps(rhs):
+    def steps(x0, n, given):
+        x = np.empty(1)
+        x[0] = x0
+        k1, k2, k3, k4, xt = np.empty(1), np.empty(1), np.empty(1), np.empty(1), np.empty(1)
+        for i in range(n):
+            # (k1 given or not at run time, as in the propagator: a loop of three or four stages)
+            if given:
+                rhs(0.1 * i, x, (-1.0,), k1)
+            rk4_step(rhs, 0.1 * i, x, 0.1, (-1.0,), k1, k2, k3, k4, xt, given)
+        return x[0]
+    return steps
+
+
+def test_rk4_step_calls_its_right_hand_side_at_one_site():
+    """A right-hand side that LLVM inlines (the flight's) is one copy of its code in the
+    caller, not four (docs/vehicle.md section 8, fourteenth pass): the step's four
+    evaluations are one call in a loop over the stages. Counted in the caller's optimised IR
+    (compiled without the cache: a cached library cannot be inspected) by the RHS's
+    constant; and the step is still the tableau's."""
+    import struct
+
+    from numba import njit
+    from numba.core import types
+
+    from delta_sim import _jit
+
+    rhs = njit(**dict(_jit.kernel_options(llvm_inline=True), cache=False))(_marked)
+    steps = njit(**dict(_jit.kernel_options(), cache=False))(_marked_steps(rhs))
+    z = -0.1 * _MARK  # x' = -MARK x: one step multiplies by 1 + z + z^2/2 + z^3/6 + z^4/24
+    for given in (False, True):
+        assert steps(1.0, 3, given) == pytest.approx((1.0 + z + z * z / 2.0 + z ** 3 / 6.0 + z ** 4 / 24.0) ** 3,
+                                                     rel=1e-14)
+    # the RHS's constant, c * MARK folded (c = -1): in its code, once per copy
+    mark = "0x%016X" % struct.unpack("<Q", struct.pack("<d", -_MARK))[0]
+    ir = steps.inspect_llvm((types.float64, types.int64, types.boolean))
+    body = ir[ir.index("define"):].splitlines()
+    assert not any("call" in line and "7_markedB" in line for line in body)  # inlined (its mangled name)
+    uses = [line for line in body if mark in line]
+    assert len(uses) == 2, uses  # the caller's own first-stage call, and the step's
+
+
 #: the final RK4 combination ``k1 + 2 k2 + 2 k3 + k4`` written out
 _COMBINATION = re.compile(r"\+\s*2(\.0)?\s*\*\s*\w+(\[\w+\])?\s*\+\s*2(\.0)?\s*\*")
 #: rigid_body.py (the check-case core) is being retired by the merge of the two rigid-body

@@ -3,10 +3,11 @@
 Two fresh processes with empty numba caches fly the same short flight, one compiling the
 RHS in a forked child (the default) and one in-process (DELTA_SIM_PARALLEL_COMPILE=0).
 Every recorded value must agree bit for bit, the parallel one must have loaded the RHS
-from the child's cache, and the argument types precompile declares must be exactly the
-ones the flight compiles, those of the RHS's callees, the design's kernels and the batch's RHS
-compiled ahead in the parent included (else that work would be wasted, silently). Each
-process flies a batch of two first, then one vehicle."""
+(the records' copy, :func:`vehicle_rhs_full`) from the child's cache, the propagator must
+have the RHS of its RK4 stages inlined, and the argument types precompile declares must be
+exactly the ones the flight compiles, those of the RHS's callees, the design's kernels and
+the batch's RHS compiled ahead in the parent included (else that work would be wasted,
+silently). Each process flies a batch of two first, then one vehicle."""
 
 import json
 import os
@@ -39,6 +40,14 @@ _FLY = textwrap.dedent("""
     calls = lanes_calls = None
     if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0":
         calls = part_calls(vehicle_rhs.vehicle_rhs, precompile.RHS_ARGS)
+    # the propagator (compiled here without the fork): the RHS inlined into its RK4 stages,
+    # the records' copy called (mangled names: module, then function, each with its length)
+    rhs_calls = None
+    if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0":
+        prop_ir = propagate.propagate.inspect_llvm(precompile.PROPAGATE_ARGS).splitlines()
+        rhs_calls = {name: sum(1 for line in prop_ir if "call " in line and mangled in line)
+                     for name, mangled in (("vehicle_rhs", "11vehicle_rhs11vehicle_rhsB"),
+                                           ("vehicle_rhs_full", "11vehicle_rhs16vehicle_rhs_fullB"))}
     if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0" or precompile.forked:
         # (forked: the batch's RHS compiled here, two of its parts loaded from the child's cache
         # when the child was first, as it usually is)
@@ -51,10 +60,15 @@ _FLY = textwrap.dedent("""
         "forked": precompile.forked,
         "hash": h.hexdigest(),
         "rhs_calls_parts": calls,
+        "propagate_calls": rhs_calls,
         "lanes_calls_parts": lanes_calls,
-        "rhs_cache_hits": sum(vehicle_rhs.vehicle_rhs.stats.cache_hits.values()),
+        "rhs_cache_hits": {d.py_func.__name__: sum(d.stats.cache_hits.values())
+                           for d in (vehicle_rhs.vehicle_rhs, vehicle_rhs.vehicle_rhs_full)},
         "signatures_match": (
-            vehicle_rhs.vehicle_rhs.signatures == [precompile.RHS_ARGS]
+            # (forked: the propagators that inline the RHS came from the child's cache, and
+            # only their records' copy of it was loaded here)
+            vehicle_rhs.vehicle_rhs.signatures == ([] if precompile.forked else [precompile.RHS_ARGS])
+            and vehicle_rhs.vehicle_rhs_full.signatures == [precompile.RHS_FULL_ARGS]
             and propagate.propagate.signatures == [precompile.PROPAGATE_ARGS]
             and propagate.flight_computer.signatures == [precompile.FLIGHT_COMPUTER_ARGS]
             and propagate._record.signatures == [precompile.RECORD_ARGS]
@@ -79,10 +93,17 @@ def test_cold_parallel_start_compiles_the_same_flight(tmp_path):
     par = _fly(tmp_path / "par")
     ser = _fly(tmp_path / "ser", parallel=False)
     assert par["forked"] and not ser["forked"]
-    assert par["rhs_cache_hits"] == 1 and ser["rhs_cache_hits"] == 0
+    # the parallel start loaded the records' RHS from the child's cache (the batch's
+    # propagator, compiled here, calls it); the propagator that inlines the RHS, the child
+    # compiled too, so this process never needed the RHS itself
+    assert par["rhs_cache_hits"] == {"vehicle_rhs": 0, "vehicle_rhs_full": 1}
+    assert ser["rhs_cache_hits"] == {"vehicle_rhs": 0, "vehicle_rhs_full": 0}
     assert par["signatures_match"] and ser["signatures_match"]
     assert par["hash"] == ser["hash"]
     assert ser["rhs_calls_parts"] == []  # one function: every part inlined by LLVM
+    # the stages' RHS inlined into the propagator; its records call theirs
+    assert par["propagate_calls"] is None
+    assert ser["propagate_calls"]["vehicle_rhs"] == 0 and ser["propagate_calls"]["vehicle_rhs_full"] >= 1
     assert par["lanes_calls_parts"] == [] and ser["lanes_calls_parts"] == []  # cached parts too
     # the same cache, now warm: nothing is forked and the flight is the same
     warm = _fly(tmp_path / "par")

@@ -2,19 +2,21 @@
 
 The first flight of a fresh installation compiles about forty numba functions. Most of that
 time is one chain: the slosh, environment and vehicle kernels, then :func:`vehicle_rhs`
-and its seven parts (~6 s on the 2-core box), then :func:`propagate`, which links it (~1.6 s). The
+and its seven parts (~6 s on the 2-core box), then :func:`propagate`, which links it (~1.9 s). The
 flight computer and recorder (~1.5 s), and whatever the caller does before its first flight
 (``delta-sim fly`` imports python-control, ~1.5 s, and reads the vehicle), do not depend
 on that chain. So, when the cache lacks the flight kernels, :func:`start` forks a child that
-compiles :func:`vehicle_rhs` (its parts first, each a kernel of its own) into the cache while
+compiles :func:`vehicle_rhs` (its parts first, each a kernel of its own) and the records'
+copy of it, :func:`vehicle_rhs_full` (~0.3 s), into the cache while
 this process compiles the RHS's callees and its last part (the child then finds them
 cached), the flight computer, the recorder and the kernels the
 autopilot design calls, and then goes on with its own work; :func:`finish` (called by
 :meth:`delta_sim.sim.Prepared.run` before the first propagation) waits for the child, and
-numba then loads :func:`vehicle_rhs` from the cache while it compiles :func:`propagate`. When
-the batch's kernels are cold too (``start(batch=True)``: a campaign's first run), this process
-compiles the batch's RHS meanwhile, and the child, done with its RHS first, compiles the batch
-RHS's last two parts and :func:`propagate` (this process then loads it).
+numba then loads both from the cache while it compiles :func:`propagate` (LLVM inlines the
+RHS into its RK4 stages). When the batch's kernels are cold too (``start(batch=True)``: a
+campaign's first run), this process compiles the batch's RHS meanwhile, and the child, done
+with its RHS first, compiles the batch RHS's last two parts and :func:`propagate` (this
+process then loads it).
 
 Both processes compile with the garbage collector set for it (:func:`few_collections`).
 
@@ -64,6 +66,8 @@ def numba_types(signature) -> tuple:
 #: argument types of the flight kernels as :class:`delta_sim.sim.Prepared` calls them
 #: (tests/test_precompile.py checks they are the ones a flight compiles)
 RHS_ARGS = numba_types(RHS_SIGNATURE)
+#: :func:`vehicle_rhs_full`'s: the RHS's without the mode
+RHS_FULL_ARGS = RHS_ARGS[:-1]
 FLIGHT_COMPUTER_ARGS = numba_types(FLIGHT_COMPUTER_SIGNATURE)
 RECORD_ARGS = numba_types(RECORD_SIGNATURE)
 PROPAGATE_ARGS = numba_types(PROPAGATE_SIGNATURE)
@@ -253,6 +257,7 @@ def start(batch: bool = False) -> bool:
             signal.signal(signal.SIGINT, signal.SIG_DFL)
             with few_collections():
                 _rhs.vehicle_rhs.compile(RHS_ARGS)
+                _rhs.vehicle_rhs_full.compile(RHS_FULL_ARGS)
                 if lanes:  # then what this process's batch RHS reaches last, and the propagator
                     for dispatcher, args in _lanes_parts():
                         dispatcher.compile(args)

@@ -36,7 +36,9 @@ import numpy as np
 from delta_sim._jit import kernel
 from delta_sim.dynamics.kinematics import quat_multiply
 from delta_sim.environment.frames import quat_from_dcm
-from delta_sim.dynamics.vehicle_rhs import RHS_FULL, RHS_STAGE, actuator_rates, vehicle_rhs, vehicle_rhs_lanes
+from delta_sim.dynamics.vehicle_rhs import (
+    RHS_STAGE, actuator_rates, vehicle_rhs, vehicle_rhs_full, vehicle_rhs_lanes,
+)
 from delta_sim.integrate import rk4_step
 from delta_sim.kernel_interface import (
     D_CMD_PITCH, D_CMD_ROLL, D_CMD_YAW, DISC_RECORDED, GIMBAL_PITCH, GIMBAL_YAW, ROLL_TORQUE, D_ERR_PITCH, D_ERR_ROLL, D_ERR_YAW, D_STEER_DIR, D_STEER_T, D_T_CUT, D_UPFG_GUID, D_X0, DG_ALT,
@@ -218,7 +220,7 @@ def flight_computer(t, s, P, pitch, man, ap_t, ap_m, disc):
 def _record(t, x, disc, diag, rec, r):
     """Recorded sample ``r`` (t, state, diag, disc[0:DISC_RECORDED]) into column r of one
     vehicle's record ``rec`` (record_size, K); the caller has just evaluated
-    :func:`vehicle_rhs` (RHS_FULL) at (t, x) to fill ``diag``. (The RHS call stays in
+    :func:`vehicle_rhs_full` at (t, x) to fill ``diag``. (The RHS call stays in
     :func:`propagate`: a second function linking the RHS cost ~0.5 s of compilation.) Column
     by column so that each channel is contiguous: :func:`delta_sim.sim.results_from` hands
     the channels out as views instead of copying ~90 of them per flight (~1.2-1.4 ms)."""
@@ -262,12 +264,13 @@ def _first_nonfinite(x):
 @kernel(inline=True)
 def _nonfinite_cause(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, out, dg, w, disc, rec_i, bad):
     """The fail code of a step from ``(t, x_prev)`` whose state came out non-finite at element
-    ``bad``: re-evaluate the first stage at the (finite) state before the step, record it in
+    ``bad``: re-evaluate the first stage at the (finite) state before the step
+    (:func:`vehicle_rhs_full`), record it in
     the last column of ``rec_i``, and name the cause; a slosh kernel's non-finite output
     contaminates every derivative through the coupled solve, so it is checked first
     (TANK_FAIL + k), then the first non-finite derivative. ``out``: scratch of the state's
     length."""
-    vehicle_rhs(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, out, dg, w, np.int64(RHS_FULL))
+    vehicle_rhs_full(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, out, dg, w)
     _record(t, x_prev, disc, dg, rec_i, rec_i.shape[1] - 1)
     if dg[DG_BAD_TANK] > 0:
         return TANK_FAIL + int(dg[DG_BAD_TANK]) - 1
@@ -280,14 +283,15 @@ def _nonfinite_cause(model, t, x_prev, p, tp, tt, ae, th, wi, cp, cy, cr, out, d
 @kernel(inline=True)
 def _record_sample(model, t, x, p, tp, tt, ae, th, wi, disc, out, dg, w, rec_i, n_rec, i):
     """Vehicle i's recorded sample at ``(t, x)``, when its record ``rec_i`` has room: the RHS
-    (RHS_FULL, into ``out``: the next step's first stage) and the record's next column. Returns
+    (:func:`vehicle_rhs_full`, into ``out``: the next step's first stage) and the record's next
+    column. Returns
     ``(recorded, ground)``, ``ground`` when the last full evaluation's altitude is below
     ``P_ALT_FLOOR`` after t = 1 s (LIM_GROUND)."""
     r = n_rec[i]  # (an int64: a literal index would compile a second _record)
     recorded = r < rec_i.shape[1]
     if recorded:
-        vehicle_rhs(model, t, x, p, tp, tt, ae, th, wi, disc[D_CMD_PITCH], disc[D_CMD_YAW], disc[D_CMD_ROLL], out,
-                    dg, w, np.int64(RHS_FULL))
+        vehicle_rhs_full(model, t, x, p, tp, tt, ae, th, wi, disc[D_CMD_PITCH], disc[D_CMD_YAW], disc[D_CMD_ROLL],
+                         out, dg, w)
         _record(t, x, disc, dg, rec_i, r)
         n_rec[i] = r + 1
     return recorded, dg[DG_ALT] < p[P_ALT_FLOOR] and t > 1.0
@@ -296,7 +300,7 @@ def _record_sample(model, t, x, p, tp, tt, ae, th, wi, disc, out, dg, w, rec_i, 
 @kernel(inline=True)
 def _stage_rhs(t, x, args, out):
     """:func:`vehicle_rhs` in the argument convention of :func:`delta_sim.integrate.rk4_step`
-    (inlined: the compiled step calls the RHS directly)."""
+    (inlined: the compiled step calls the RHS directly, and LLVM inlines the RHS there)."""
     model, p, tp, tt, ae, th, wi, cp, cy, cr, dg, w, mode = args
     vehicle_rhs(model, t, x, p, tp, tt, ae, th, wi, cp, cy, cr, out, dg, w, mode)
 

@@ -82,6 +82,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from delta_sim._jit import kernel
 from delta_sim.dynamics.kinematics import quat_derivative, quat_to_dcm
 from delta_sim.dynamics.variable_mass import on_axis_terms
@@ -1191,7 +1193,7 @@ def rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, lane, str
     diag[DG_BAD_TANK] = Z[CP_BAD * stride + lane]
 
 
-@kernel(refcount=False)
+@kernel(refcount=False, llvm_inline=True)
 def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds, diag, ws, mode=RHS_FULL):
     """ds = f(t, s) for one vehicle; fills ``diag`` (DG_*, DT_*) as a by-product.
 
@@ -1225,6 +1227,12 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     Compiled without numba's reference counting (``_nrt=False``): it allocates nothing,
     and the per-call increments of its nine array arguments' reference counts (atomic
     operations) were ~20 % of the flight's time.
+
+    The RHS is itself ``llvm_inline``: LLVM inlines it into the propagator's RK4 stages
+    (:func:`delta_sim.integrate.rk4_step` calls it at one site), so a stage is no call with
+    ~80 argument words pushed and read back (a single flight: -2.4 % of its instructions,
+    -1.5 % of its time; docs/vehicle.md section 8, fourteenth pass). The propagator's records call
+    :func:`vehicle_rhs_full`, a function of its own, so that they add no copy of the RHS.
     """
     nt = int(P[P_N_TANKS])
     full = mode != RHS_STAGE
@@ -1238,6 +1246,15 @@ def vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds
     coupling_tanks(model, Z, ZT, 1, 1, nt)
     coupling_solve(Z, ZT, 1, 1, nt)
     rhs_tail(s, P, TP, cmd_p, cmd_y, cmd_r, ds, diag, ws, full, Z, ZT, 0, 1, nt)
+
+
+@kernel(refcount=False)
+def vehicle_rhs_full(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds, diag, ws):
+    """:func:`vehicle_rhs` in mode RHS_FULL (the diagnostics filled), compiled as a function
+    of its own that callers call rather than inline: the propagators' records and the
+    non-finite check (one evaluation every few steps) share one copy of the RHS, while the
+    RK4 stages have theirs inlined (:func:`vehicle_rhs`)."""
+    vehicle_rhs(model, t, s, P, TP, TT, aero, thr, wind, cmd_p, cmd_y, cmd_r, ds, diag, ws, np.int64(RHS_FULL))
 
 
 @kernel(refcount=False)
