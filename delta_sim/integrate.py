@@ -12,9 +12,9 @@ dx/dt at (t, x) into ``out`` and returns nothing; ``args`` is a tuple of its oth
 arguments (parameter rows, scratch arrays, a model id), passed through unchanged (a tuple,
 not ``*args``: numba cannot inline a call with ``*args``). numba
 compiles :func:`rk4_step` once per right-hand side (a dispatcher argument is a distinct type)
-and, because the step is ``inline="always"``, into its caller's code: the compiled flight
-is the code of a hand-written loop (measured: same speed, compile time within the noise;
-docs/vehicle.md section 8).
+and, because the step is ``inline="always"``, into its caller's code (measured, with the
+stages written out: a hand-written loop's speed, compile time within the noise; docs/vehicle.md
+section 8). ``x``, ``xt`` and ``k1..k4`` are one array type (the loop below picks among them).
 
 The step is Butcher's classical tableau (Hairer, Norsett & Wanner, *Solving ODEs I*,
 Table II.1.2), with the arithmetic in this order, which fixes the results bit for bit::
@@ -26,12 +26,15 @@ Table II.1.2), with the arithmetic in this order, which fixes the results bit fo
     x <- x + (h/6) (k1 + 2 k2 + 2 k3 + k4)
 
 The four evaluations are one call of ``f`` in a loop over the stages, not four calls: a
-right-hand side that LLVM inlines (the flight's, :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs`)
+large right-hand side that LLVM inlines (the flight's, :func:`delta_sim.dynamics.vehicle_rhs.vehicle_rhs`)
 is then one copy of its code in the caller, not four (four copies made a cold start's
 compilation of the propagator 2.4 s longer; docs/vehicle.md section 8, fourteenth pass).
-The stage's time, input state and output are chosen in the loop; the arithmetic and its
-order are the tableau's above (``tests/test_integrate.py`` compares with the written-out
-steps bit for bit, and counts the copies).
+(LLVM may still unroll the loop, and so copy the RHS, where the stage count is a constant
+and the RHS small: the base-excited tank's and the Duffing check's; the flight's first stage
+is skipped or not at run time.) The stage's time, input state and output are chosen in the
+loop, at ~140 instructions a step; the arithmetic and its order are the tableau's above
+(``tests/test_integrate.py`` compares with the written-out steps bit for bit, with the first
+stage given and not, and counts the copies).
 """
 
 from __future__ import annotations

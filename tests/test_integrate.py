@@ -143,6 +143,58 @@ def test_duffing_is_bit_identical_to_the_hand_written_loop():
     assert hist[0, -1, 0] == a and hist[0, -1, 1] == v
 
 
+@kernel
+def _nonlinear(t, x, args, out):
+    (c,) = args
+    out[0] = x[1]
+    out[1] = c * math.sin(t) - x[0] * x[0] * x[0] - 0.1 * x[1]
+
+
+@kernel
+def _written_out(t, x, h, args, k1, k2, k3, k4, xt, given):
+    """The step as it was written before the loop over the stages (fourteenth pass)."""
+    n = x.shape[0]
+    h2 = 0.5 * h
+    if not given:
+        _nonlinear(t, x, args, k1)
+    for j in range(n):
+        xt[j] = x[j] + h2 * k1[j]
+    _nonlinear(t + h2, xt, args, k2)
+    for j in range(n):
+        xt[j] = x[j] + h2 * k2[j]
+    _nonlinear(t + h2, xt, args, k3)
+    for j in range(n):
+        xt[j] = x[j] + h * k3[j]
+    _nonlinear(t + h, xt, args, k4)
+    for j in range(n):
+        x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@kernel
+def _both_steps(x0, h, n, given, written):
+    x = x0.copy()
+    k1, k2, k3, k4, xt = np.empty(2), np.empty(2), np.empty(2), np.empty(2), np.empty(2)
+    for i in range(n):
+        t = i * h
+        if given:  # the caller evaluated the first stage, as a record does
+            _nonlinear(t, x, (0.7,), k1)
+        if written:
+            _written_out(t, x, h, (0.7,), k1, k2, k3, k4, xt, given)
+        else:
+            rk4_step(_nonlinear, t, x, h, (0.7,), k1, k2, k3, k4, xt, given)
+    return x
+
+
+def test_the_loop_over_the_stages_is_the_written_out_step_bit_for_bit():
+    # with the first stage evaluated by the step and given by the caller (a run-time flag,
+    # as in the propagator), on a nonlinear right-hand side
+    x0 = np.array([0.9, -0.3])
+    for given in (False, True):
+        got = _both_steps(x0, 0.01, 500, given, False)
+        np.testing.assert_array_equal(got, _both_steps(x0, 0.01, 500, given, True))
+    np.testing.assert_array_equal(_both_steps(x0, 0.01, 500, True, False), _both_steps(x0, 0.01, 500, False, False))
+
+
 #: a constant the right-hand side below multiplies by: one in the compiled code per copy of it
 _MARK = 1.2345678901234567
 

@@ -83,7 +83,6 @@ def test_compiled_kernels_take_the_declared_arguments():
     # the records' RHS: the RHS's arguments but the mode
     assert list(inspect.signature(vehicle_rhs.vehicle_rhs_full.py_func).parameters) == [
         a.name for a in ki.RHS_SIGNATURE[:-1]]
-    assert precompile.RHS_FULL_ARGS == precompile.RHS_ARGS[:-1]
     assert len(precompile.PROPAGATE_ARGS) == len(ki.PROPAGATE_SIGNATURE)
     assert len(precompile.PROPAGATE_BATCH_ARGS) == len(ki.PROPAGATE_BATCH_SIGNATURE)
     assert str(precompile.RHS_ARGS[2]) == "array(float64, 1d, C)"

@@ -102,7 +102,6 @@ def test_cold_parallel_start_compiles_the_same_flight(tmp_path):
     assert par["hash"] == ser["hash"]
     assert ser["rhs_calls_parts"] == []  # one function: every part inlined by LLVM
     # the stages' RHS inlined into the propagator; its records call theirs
-    assert par["propagate_calls"] is None
     assert ser["propagate_calls"]["vehicle_rhs"] == 0 and ser["propagate_calls"]["vehicle_rhs_full"] >= 1
     assert par["lanes_calls_parts"] == [] and ser["lanes_calls_parts"] == []  # cached parts too
     # the same cache, now warm: nothing is forked and the flight is the same

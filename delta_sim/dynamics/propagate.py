@@ -220,8 +220,8 @@ def flight_computer(t, s, P, pitch, man, ap_t, ap_m, disc):
 def _record(t, x, disc, diag, rec, r):
     """Recorded sample ``r`` (t, state, diag, disc[0:DISC_RECORDED]) into column r of one
     vehicle's record ``rec`` (record_size, K); the caller has just evaluated
-    :func:`vehicle_rhs_full` at (t, x) to fill ``diag``. (The RHS call stays in
-    :func:`propagate`: a second function linking the RHS cost ~0.5 s of compilation.) Column
+    :func:`vehicle_rhs_full` at (t, x) to fill ``diag``. (The RHS call stays with the
+    caller: this function linking the RHS would compile it once more, ~0.5 s.) Column
     by column so that each channel is contiguous: :func:`delta_sim.sim.results_from` hands
     the channels out as views instead of copying ~90 of them per flight (~1.2-1.4 ms)."""
     ns = x.shape[0]
