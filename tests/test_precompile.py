@@ -149,3 +149,34 @@ def test_few_collections_restores_the_collector():
     finally:
         gc.unfreeze()
     del junk
+
+
+def test_a_cold_records_rhs_alone_is_worth_the_fork(monkeypatch):
+    """The child compiles the RHS and the records' copy (``vehicle_rhs_full``): with the RHS
+    cached (a Python call compiled it) and the copy not, :func:`precompile.start` still forks
+    (found in review: the gate looked at the RHS alone). The fork is stubbed here: it fails, so
+    ``start`` compiles nothing and returns False, as on a box with no process to spare."""
+    from delta_sim.dynamics import precompile, vehicle_rhs
+
+    tried = []
+
+    def no_fork():
+        tried.append(True)
+        raise OSError("stub")
+
+    def cached(dispatcher, args):
+        return dispatcher is vehicle_rhs.vehicle_rhs  # the RHS cached; the propagators and the copy cold
+
+    for name, value in (("_done", False), ("_child_pid", None), ("_cold", False)):
+        monkeypatch.setattr(precompile, name, value)
+    monkeypatch.setattr(precompile, "is_cached", cached)
+    monkeypatch.setattr(precompile, "_parallel_allowed", lambda: True)
+    monkeypatch.setattr(precompile.os, "fork", no_fork)
+    assert precompile.start() is False
+    assert tried == [True]
+    # and with both cached, no fork is tried (the propagator compiles in this process)
+    monkeypatch.setattr(precompile, "_done", False)
+    monkeypatch.setattr(precompile, "is_cached",
+                        lambda d, a: d in (vehicle_rhs.vehicle_rhs, vehicle_rhs.vehicle_rhs_full))
+    assert precompile.start() is False
+    assert tried == [True]

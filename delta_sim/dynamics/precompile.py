@@ -240,7 +240,9 @@ def start(batch: bool = False) -> bool:
         _done = True  # warm (or unknown): numba loads or compiles as usual
         return False
     _cold = True  # finish compiles the propagator
-    if not _parallel_allowed() or is_cached(_rhs.vehicle_rhs, RHS_ARGS) is not False:
+    # (the child's work: the RHS and the records' copy; either cold is worth the fork)
+    if not _parallel_allowed() or (is_cached(_rhs.vehicle_rhs, RHS_ARGS) is not False
+                                   and is_cached(_rhs.vehicle_rhs_full, RHS_FULL_ARGS) is not False):
         _done = True
         return False
     lanes = batch and is_cached(_prop.propagate_batch, PROPAGATE_BATCH_ARGS) is False
