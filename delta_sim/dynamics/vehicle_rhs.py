@@ -122,8 +122,8 @@ from delta_sim.vehicle.propulsion import table_interp, table_interp2_from, table
 #: slosh model id meaning "no slosh": all liquid is part of the rigid body
 MODEL_NONE = -1
 
-__all__ = ["vehicle_rhs", "vehicle_rhs_full", "vehicle_rhs_lanes", "diag_size", "ws_size", "coupling_size", "MODEL_NONE", "RHS_FULL",
-           "RHS_STAGE"]
+__all__ = ["vehicle_rhs", "vehicle_rhs_full", "vehicle_rhs_lanes", "diag_size", "ws_size", "coupling_size",
+           "MODEL_NONE", "RHS_FULL", "RHS_STAGE"]
 
 #: ``mode`` of :func:`vehicle_rhs`: derivatives and every diagnostic (recorded samples, and the
 #: default), or derivatives only (the RK4 stages: the DG_* and per-tank DT_* entries are left
