@@ -54,6 +54,9 @@ from delta_sim.kernel_interface import (
 
 _F8 = nt.float64
 _I8 = nt.int64
+#: a one-vehicle row (state, parameters, workspace) and a table, as the flight passes them
+_VEC = nt.Array(_F8, 1, "C")
+_TABLE = nt.Array(_F8, 2, "C")
 
 
 def numba_types(signature) -> tuple:
@@ -91,7 +94,7 @@ def _rhs_callees():
     from delta_sim.vehicle.mass_properties import slosh_frequency, smooth_wall_zeta_fast, tank_fill, tank_fill_rates
     from delta_sim.vehicle.propulsion import table_interp, table_interp2_from, table_slope, thrust_and_flow
 
-    table = nt.Array(_F8, 2, "C")
+    table = _TABLE
     one, two = nt.literal(1), nt.literal(2)
     first = ((_rhs.geodetic_fast, (_F8,) * 3), (upper_kinetic_temperature, (_F8,)),
              (table_interp2_from, (_F8, table, _I8, one, two, _I8)),
@@ -111,8 +114,8 @@ def _rhs_callees():
 def _tail_types(full, lane, stride) -> tuple:
     """:func:`rhs_tail`'s argument types, with the types its caller gives ``full``, ``lane``
     and ``stride`` (literal where the caller passes a constant)."""
-    vec = nt.Array(_F8, 1, "C")
-    return (vec, vec, nt.Array(_F8, 2, "C"), _F8, _F8, _F8, vec, vec, vec, full, vec, vec, lane, stride, _I8)
+    vec = _VEC
+    return (vec, vec, _TABLE, _F8, _F8, _F8, vec, vec, vec, full, vec, vec, lane, stride, _I8)
 
 
 def _rhs_parts():
@@ -140,10 +143,9 @@ def _lanes_parts():
     the one-vehicle ones during its RHS (up to ~6 s after the fork) and these two, whose
     other specialisations this process saved in :func:`start` or never does; this process
     saves the batch's others from ~6 s on."""
-    vec = nt.Array(_F8, 1, "C")
     stride = nt.literal(LANES)
     return ((_rhs.rhs_tail, _tail_types(nt.literal(False), _I8, stride)),
-            (_rhs.coupling_solve, (vec, vec, _I8, stride, _I8)))
+            (_rhs.coupling_solve, (_VEC, _VEC, _I8, stride, _I8)))
 
 
 @contextlib.contextmanager
@@ -179,7 +181,7 @@ def _design_kernels():
     from delta_sim.environment.atmosphere import us76
     from delta_sim.vehicle.aero import aero_coefficients
 
-    return ((us76, (_F8,)), (aero_coefficients, (_F8, nt.Array(_F8, 2, "C"), _I8)))
+    return ((us76, (_F8,)), (aero_coefficients, (_F8, _TABLE, _I8)))
 
 
 _child_pid: int | None = None
