@@ -34,20 +34,16 @@ _FLY = textwrap.dedent("""
     plant_points_from_vehicle(veh, [1.0], trajectory=res)
     # the RHS's parts inlined into it by LLVM (inspectable where this process compiled it)
     parts = ("rhs_environment", "rhs_mass", "rhs_forces", "rhs_tanks", "coupling_tanks", "coupling_solve", "rhs_tail")
-    def part_calls(disp, args):
+    # the propagator: the RHS inlined into its RK4 stages, the records' copy called (mangled
+    # names: module, then function, each with its length)
+    rhs = {"11vehicle_rhs11vehicle_rhsB": "vehicle_rhs", "11vehicle_rhs16vehicle_rhs_fullB": "vehicle_rhs_full"}
+    def part_calls(disp, args, names=dict(zip(parts, parts))):  # {text in a call's line: name}
         ir = disp.inspect_llvm(args)
-        return sorted(p for p in parts for line in ir.splitlines() if "call " in line and p in line)
-    calls = lanes_calls = None
-    if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0":
+        return sorted(name for p, name in names.items() for line in ir.splitlines() if "call " in line and p in line)
+    calls = lanes_calls = rhs_calls = None
+    if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0":  # (both compiled here without the fork)
         calls = part_calls(vehicle_rhs.vehicle_rhs, precompile.RHS_ARGS)
-    # the propagator (compiled here without the fork): the RHS inlined into its RK4 stages,
-    # the records' copy called (mangled names: module, then function, each with its length)
-    rhs_calls = None
-    if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0":
-        prop_ir = propagate.propagate.inspect_llvm(precompile.PROPAGATE_ARGS).splitlines()
-        rhs_calls = {name: sum(1 for line in prop_ir if "call " in line and mangled in line)
-                     for name, mangled in (("vehicle_rhs", "11vehicle_rhs11vehicle_rhsB"),
-                                           ("vehicle_rhs_full", "11vehicle_rhs16vehicle_rhs_fullB"))}
+        rhs_calls = part_calls(propagate.propagate, precompile.PROPAGATE_ARGS, rhs)
     if os.environ["DELTA_SIM_PARALLEL_COMPILE"] == "0" or precompile.forked:
         # (forked: the batch's RHS compiled here, two of its parts loaded from the child's cache
         # when the child was first, as it usually is)
@@ -102,7 +98,7 @@ def test_cold_parallel_start_compiles_the_same_flight(tmp_path):
     assert par["hash"] == ser["hash"]
     assert ser["rhs_calls_parts"] == []  # one function: every part inlined by LLVM
     # the stages' RHS inlined into the propagator; its records call theirs
-    assert ser["propagate_calls"]["vehicle_rhs"] == 0 and ser["propagate_calls"]["vehicle_rhs_full"] >= 1
+    assert "vehicle_rhs" not in ser["propagate_calls"] and "vehicle_rhs_full" in ser["propagate_calls"]
     assert par["lanes_calls_parts"] == [] and ser["lanes_calls_parts"] == []  # cached parts too
     # the same cache, now warm: nothing is forked and the flight is the same
     warm = _fly(tmp_path / "par")
