@@ -8,14 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from delta_sim._jit import kernel
 from delta_sim.dynamics.vehicle_rhs import (
-    affine_coefficients, atan2_fast, axial_rate, geodetic_fast, sin_cos,
+    affine_coefficients, atan2_fast, axial_rate, geodetic_fast, sin_cos, tank_forcing,
 )
 from delta_sim.environment.earth import ecef_to_geodetic, geodetic_to_ecef
 from delta_sim.environment.wind import wind_en
 from delta_sim.slosh.damping import smooth_wall_damping
 from delta_sim.slosh.modal import tank_modes
-from delta_sim.slosh.models import MODEL_IDS, slosh_accel, slosh_axial
+from delta_sim.slosh.models import BAUER, BAUER_EQ20, MODEL_IDS, bauer_shared, slosh_accel, slosh_axial
 from delta_sim.vehicle import load_vehicle
 from delta_sim.vehicle.aero import aero_coefficients, aero_table
 from delta_sim.vehicle.arrays import nominal_tank_masses
@@ -195,6 +196,48 @@ def test_affine_coefficients_equal_probing_the_kernels(name):
         xp = slosh_axial(model, y + yd * e, z + zd * e, yd, zd, 0.0, 0.0, om, gb)[0]
         xm = slosh_axial(model, y - yd * e, z - zd * e, yd, zd, 0.0, 0.0, om, gb)[0]
         assert axial_rate(model, y, z, yd, zd, om, gb) == pytest.approx((xp - xm) / (2 * e), rel=1e-6, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", list(MODEL_IDS))
+def test_the_couplings_tank_forcing_is_the_public_kernels_bit_for_bit(name):
+    """tank_forcing (the flight's coupling) computes the Bauer factors once and passes them to
+    the kernels' ``*_with`` forms; its results are the public kernels' (the analysis tools'),
+    each computing its own, bit for bit, for every model."""
+    model = MODEL_IDS[name]
+    om, gb, zr, zt, al, a = 4.0, 14.0, 0.01, 0.002, 0.6667, 1.83
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        y, z, yd, zd = rng.normal(0.0, [0.2, 0.2, 0.5, 0.5])
+        # body rates (0, 0, 1), the c.m. and the rest station at 0: px is the kernels' rise,
+        # and g0y = y - 2 x_dot exactly (one rounding either way)
+        (a0y, a0z, x0a, n11, n12, n21, n22, cy, cz, px, _, g0y, _) = tank_forcing(
+            model, y, z, yd, zd, om, gb, zr, zt, al, a, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, False)
+        assert (a0y, a0z) == slosh_accel(model, y, z, yd, zd, 0.0, 0.0, om, gb, zr, zt, al, a)
+        assert (px, x0a) == slosh_axial(model, y, z, yd, zd, 0.0, 0.0, om, gb)
+        assert (n11, n12, n21, n22, cy, cz) == affine_coefficients(model, y, z, om, gb)
+        assert g0y == y - 2.0 * axial_rate(model, y, z, yd, zd, om, gb)
+
+
+@kernel
+def _bauer_factors_as_the_kernels_had_them(y, z, omega, gbar):
+    """k and Sherman-Morrison's factor as slosh_accel, slosh_axial and affine_coefficients
+    computed them before bauer_shared (issue 15, fifteenth pass)."""
+    w2 = omega * omega
+    k2 = (w2 / gbar) ** 2
+    r2 = y * y + z * z
+    return omega * omega / gbar, k2 / (1.0 + k2 * r2)
+
+
+def test_bauer_shared_factors_are_the_kernels_former_ones_bit_for_bit():
+    """Computing the factors once changed no bit of a flight: bauer_shared's (k, c) are the
+    expressions each kernel evaluated for itself, over states, frequencies and gravities."""
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        y, z = rng.normal(0.0, 0.3, 2)
+        om, gb = rng.uniform(0.5, 8.0), rng.uniform(0.2, 60.0)
+        for model in (BAUER, BAUER_EQ20):
+            assert bauer_shared(model, y, z, om, gb) == _bauer_factors_as_the_kernels_had_them(y, z, om, gb)
+    assert bauer_shared(MODEL_IDS["pendulum"], 0.1, 0.2, 4.0, 14.0) == (0.0, 0.0)
 
 
 def test_burnout_memo_follows_every_input_it_reads():

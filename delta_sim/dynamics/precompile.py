@@ -90,7 +90,7 @@ def _rhs_callees():
     from delta_sim.dynamics.kinematics import quat_derivative, quat_to_dcm
     from delta_sim.environment.atmosphere import upper_kinetic_temperature
     from delta_sim.environment.gravity import gravity_j2
-    from delta_sim.slosh.models import _split_damping, slosh_axial
+    from delta_sim.slosh.models import _split_damping, slosh_axial_with
     from delta_sim.vehicle.mass_properties import slosh_frequency, smooth_wall_zeta_fast, tank_fill, tank_fill_rates
     from delta_sim.vehicle.propulsion import table_interp, table_interp2_from, table_slope, thrust_and_flow
 
@@ -103,8 +103,8 @@ def _rhs_callees():
              (gravity_j2, (_F8,) * 6), (quat_to_dcm, (_F8,) * 4), (_rhs.atan2_fast, (_F8,) * 2),
              (table_interp, (_F8, table, _I8, one)), (table_slope, (_F8, table, _I8, one)))
     second = ((quat_derivative, (_F8,) * 8),
-              (_rhs.axial_rate, (_I8,) + (_F8,) * 6), (_rhs.affine_coefficients, (_I8,) + (_F8,) * 4),
-              (slosh_axial, (_I8,) + (_F8,) * 8), (_split_damping, (_F8,) * 10),
+              (_rhs.axial_rate_with, (_I8,) + (_F8,) * 7), (_rhs.affine_coefficients_with, (_I8,) + (_F8,) * 6),
+              (slosh_axial_with, (_I8,) + (_F8,) * 9), (_split_damping, (_F8,) * 10),
               (smooth_wall_zeta_fast, (_F8,) * 2), (slosh_frequency, (_F8,) * 4),
               (vm.on_axis_terms, (_F8,) * 7),
               (_rhs.sin_cos, (_F8,)), (thrust_and_flow, (_F8,) * 5))

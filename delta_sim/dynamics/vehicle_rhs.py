@@ -111,7 +111,8 @@ from delta_sim.kernel_interface import (
     WT_GBAR, WT_H, WT_I0, WT_IN_BARREL, WT_LENGTH, WT_M0, WT_MKEY, WT_MS, WT_OMEGA, WT_SEG, WT_SURF_R,
     WT_TH, WT_X0POS, WT_XS, WT_ZR, WT_ZT, W_TANK0, coupling_size, diag_size, ws_size,
 )
-from delta_sim.slosh.models import BAUER, BAUER_EQ20, PENDULUM, SPHERICAL, slosh_accel, slosh_axial, sphere_s2
+from delta_sim.slosh.models import (BAUER, BAUER_EQ20, PENDULUM, SPHERICAL, bauer_shared, slosh_accel_with,
+                                    slosh_axial_with, sphere_s2)
 from delta_sim.vehicle.aero import aero_coefficients_from
 from delta_sim.vehicle.mass_properties import (
     GBAR_MIN, shaped_bracket, shaped_fill_at, shaped_rates_at, slosh_frequency, smooth_wall_zeta_fast,
@@ -205,11 +206,15 @@ def affine_coefficients(model, y, z, omega, gbar):
     probing the kernels with unit inputs (tests/test_coupling_conservation.py checks that they
     agree to round-off with ``slosh_accel(u = e_y) - slosh_accel(u = 0)`` etc.).
     """
+    kb, cb = bauer_shared(model, y, z, omega, gbar)
+    return affine_coefficients_with(model, y, z, omega, gbar, kb, cb)
+
+
+@kernel
+def affine_coefficients_with(model, y, z, omega, gbar, kb, cb):
+    """:func:`affine_coefficients` given :func:`delta_sim.slosh.models.bauer_shared`'s ``(kb, cb)``."""
     if model == BAUER_EQ20 or model == BAUER:
-        k = omega * omega / gbar
-        k2 = k * k
-        c = k2 / (1.0 + k2 * (y * y + z * z))
-        return 1.0 - c * y * y, -c * y * z, -c * y * z, 1.0 - c * z * z, k * y, k * z
+        return 1.0 - cb * y * y, -cb * y * z, -cb * y * z, 1.0 - cb * z * z, kb * y, kb * z
     if model == SPHERICAL:
         L = gbar / (omega * omega)
         c = 1.0 / (L * L)
@@ -229,9 +234,16 @@ def axial_rate(model, y, z, yd, zd, omega, gbar):
     spherical pendulum: ``x = L - sqrt(L^2 - r^2)`` so ``x_dot = delta . delta_dot / sqrt(L^2 - r^2)``;
     linear models: 0.
     """
+    kb, _ = bauer_shared(model, y, z, omega, gbar)
+    return axial_rate_with(model, y, z, yd, zd, omega, gbar, kb)
+
+
+@kernel
+def axial_rate_with(model, y, z, yd, zd, omega, gbar, kb):
+    """:func:`axial_rate` given :func:`delta_sim.slosh.models.bauer_shared`'s ``kb``."""
     dv = y * yd + z * zd
     if model == BAUER_EQ20 or model == BAUER:
-        return omega * omega / gbar * dv
+        return kb * dv
     if model == SPHERICAL:
         L = gbar / (omega * omega)
         s2 = sphere_s2(L, y * y + z * z)
@@ -376,10 +388,11 @@ def tank_forcing(model, y, z, yd, zd, om, gb, zr, zt, al, a_t, x_s, xcg, wx, wy,
     body's acceleration (module docstring). ``x_s``: the slosh mass's rest station; ``xcg``:
     the rigid c.m.'s; ``cdx``: the rate of the c.m. along body x (``vmass``: the terms are on).
     """
-    a0y, a0z = slosh_accel(model, y, z, yd, zd, 0.0, 0.0, om, gb, zr, zt, al, a_t)
-    x_rise, x0a = slosh_axial(model, y, z, yd, zd, 0.0, 0.0, om, gb)
-    n11, n12, n21, n22, cy, cz = affine_coefficients(model, y, z, om, gb)
-    xdot = axial_rate(model, y, z, yd, zd, om, gb)
+    kb, cb = bauer_shared(model, y, z, om, gb)  # once for the four kernels
+    a0y, a0z = slosh_accel_with(model, y, z, yd, zd, 0.0, 0.0, om, gb, zr, zt, al, a_t, kb, cb)
+    x_rise, x0a = slosh_axial_with(model, y, z, yd, zd, 0.0, 0.0, om, gb, kb)
+    n11, n12, n21, n22, cy, cz = affine_coefficients_with(model, y, z, om, gb, kb, cb)
+    xdot = axial_rate_with(model, y, z, yd, zd, om, gb, kb)
     px = x_s + x_rise - xcg
     py = y
     pz = z

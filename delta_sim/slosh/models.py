@@ -101,8 +101,33 @@ def _split_damping(y, z, yd, zd, py, pz, zeta_r, zeta_t, omega, radius):
 
 
 @kernel(inline=True)
+def bauer_shared(model, y, z, omega, gbar):
+    """``(k, c)``: what the Bauer kernels share at one state, computed once by a caller that
+    needs several of them (the vehicle's coupling, ``tank_forcing``) and passed to their
+    ``*_with`` forms. ``k = omega^2 / gbar`` (``C_s / a``, the paraboloid's curvature, Eq 16)
+    and ``c = k^2 / (1 + k^2 r^2)`` (Sherman-Morrison's factor for the metric ``I + k^2 delta
+    delta^T``); ``(0, 0)`` for the other models, which do not use them. Each kernel would
+    otherwise divide for them itself: eight divisions per tank and evaluation where four are
+    distinct, behind each kernel's model branches, where LLVM cannot merge them when the
+    model is a run-time value (docs/vehicle.md section 8, fifteenth pass). The same
+    expressions as the kernels had, so the same bits."""
+    if model == BAUER_EQ20 or model == BAUER:
+        k = omega * omega / gbar
+        k2 = k * k
+        return k, k2 / (1.0 + k2 * (y * y + z * z))
+    return 0.0, 0.0
+
+
+@kernel(inline=True)
 def slosh_accel(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha, radius):
     """Relative acceleration ``(ydd, zdd)`` of the slosh mass, m/s^2."""
+    kb, cb = bauer_shared(model, y, z, omega, gbar)
+    return slosh_accel_with(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha, radius, kb, cb)
+
+
+@kernel(inline=True)
+def slosh_accel_with(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha, radius, kb, cb):
+    """:func:`slosh_accel` given :func:`bauer_shared`'s ``(kb, cb)`` at the same state."""
     w2 = omega * omega
     if model == SPRING or model == PENDULUM:
         # Spring: k = m omega^2. Pendulum: p^2 = g/L = omega^2 (Eq 1 with Eq 5), y = L theta.
@@ -125,9 +150,9 @@ def slosh_accel(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha,
         f = vv * cm + dv * dv * cm * cm + w2 * L / s
         by = -f * y - 2.0 * omega * dy_ + uy
         bz = -f * z - 2.0 * omega * dz_ + uz
+        fac = cm / (1.0 + cm * r2)
     else:
-        k2 = (w2 / gbar) ** 2  # (C_s / a)^2 = omega^4 / gbar^2
-        cm = k2
+        k2 = kb * kb  # (C_s / a)^2 = omega^4 / gbar^2
         my = yd + k2 * dv * y  # Eq 22: paraboloid-relative velocity
         mz = zd + k2 * dv * z
         if model == BAUER_EQ20:
@@ -138,10 +163,12 @@ def slosh_accel(model, y, z, yd, zd, uy, uz, omega, gbar, zeta_r, zeta_t, alpha,
         f = w2 + k2 * vv + w2 * alpha / (radius * radius) * r2
         by = -f * y - 2.0 * omega * dy_ + uy
         bz = -f * z - 2.0 * omega * dz_ + uz
-    # Sherman-Morrison: (I + c d d^T)^-1 b = b - c d (d.b) / (1 + c r^2)
-    # the projection's factor depends on the state alone: computed before by, bz are (one
-    # division fewer on the flight's chain of dependent operations, docs/vehicle.md section 8)
-    sm = (y * by + z * bz) * (cm / (1.0 + cm * r2))
+        fac = cb
+    # Sherman-Morrison: (I + c d d^T)^-1 b = b - c d (d.b) / (1 + c r^2) with the metric's
+    # c = cm (the spherical pendulum's above; Bauer's k^2, whose factor is bauer_shared's c):
+    # the factor depends on the state alone, off the chain through by, bz (docs/vehicle.md
+    # section 8)
+    sm = (y * by + z * bz) * fac
     return by - sm * y, bz - sm * z
 
 
@@ -153,13 +180,19 @@ def slosh_axial(model, y, z, yd, zd, ydd, zdd, omega, gbar):
     Bauer: the paraboloid ``x = k r^2 / 2``; spherical pendulum: ``x = L - sqrt(L^2 - r^2)``;
     linear models move in the lateral plane (x = 0).
     """
+    kb, _ = bauer_shared(model, y, z, omega, gbar)
+    return slosh_axial_with(model, y, z, yd, zd, ydd, zdd, omega, gbar, kb)
+
+
+@kernel
+def slosh_axial_with(model, y, z, yd, zd, ydd, zdd, omega, gbar, kb):
+    """:func:`slosh_axial` given :func:`bauer_shared`'s ``kb`` at the same state."""
     r2 = y * y + z * z
     dv = y * yd + z * zd
     vv = yd * yd + zd * zd
     da = y * ydd + z * zdd
     if model == BAUER_EQ20 or model == BAUER:
-        k = omega * omega / gbar
-        return 0.5 * k * r2, k * (vv + da)
+        return 0.5 * kb * r2, kb * (vv + da)
     if model == SPHERICAL:
         L = gbar / (omega * omega)
         s2 = sphere_s2(L, r2)

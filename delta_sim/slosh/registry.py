@@ -20,8 +20,10 @@ is one branch of the same kernels of :mod:`delta_sim.slosh.models` (:data:`KERNE
 selected by its id; derivations in docs/models.md. A model with ``axial_rise`` also has a
 closed-form branch in the vehicle's coupling (``affine_coefficients`` and ``axial_rate`` of
 ``delta_sim.dynamics.vehicle_rhs``, checked against these kernels by
-tests/test_coupling_conservation.py). Adding a model: its entry and constant here, its
-branches in those kernels; every list of names follows.
+tests/test_coupling_conservation.py). The kernels the coupling calls have ``*_with`` forms
+that take the factors ``bauer_shared`` computes once per tank; the public kernels wrap them.
+Adding a model: its entry and constant here, its branches in those kernels (their ``*_with``
+forms); every list of names follows.
 
 This module imports nothing but the standard library, so the report and the schemas can read
 it without compiling anything.
