@@ -61,6 +61,7 @@ Options, and why (measured on the 2-core box with an empty cache; docs/vehicle.m
   function as an argument (:func:`delta_sim.integrate.rk4_step`): numba inlines its IR into
   each caller, so the argument is a known function there and nothing extra is compiled.
   Also for a hot callee of the RHS that LLVM leaves as a call (:func:`delta_sim.slosh.models.slosh_accel`,
+  now its ``slosh_accel_with`` form with ``bauer_shared``,
   :func:`delta_sim.environment.atmosphere.us76`, :func:`delta_sim.dynamics.vehicle_rhs.solve6_coupled`):
   inlined, the call's argument and tuple traffic goes (-14.3 M and -9.4 M instructions of a
   ~550 M booster flight, bit-identical results; docs/vehicle.md "Performance"). A Python call

@@ -310,7 +310,7 @@ def test_the_rhs_parts_are_kernels_llvm_inlines():
     # vehicle_rhs and the batch's vehicle_rhs_lanes call seven parts, each a kernel of its own
     # that LLVM inlines (numba compiles them separately: in two processes on a cold start,
     # docs/vehicle.md section 8, thirteenth pass); the same module's inline kernels the parts
-    # call are spliced into them (other modules' ones, US76, slosh_accel, the shaped-tank
+    # call are spliced into them (other modules' ones, US76, slosh_accel_with, the shaped-tank
     # lookups, still go through numba's inliner)
     from delta_sim.dynamics import vehicle_rhs as R
     for name in _RHS_PARTS:

@@ -237,7 +237,8 @@ def test_bauer_shared_factors_are_the_kernels_former_ones_bit_for_bit():
         om, gb = rng.uniform(0.5, 8.0), rng.uniform(0.2, 60.0)
         for model in (BAUER, BAUER_EQ20):
             assert bauer_shared(model, y, z, om, gb) == _bauer_factors_as_the_kernels_had_them(y, z, om, gb)
-    assert bauer_shared(MODEL_IDS["pendulum"], 0.1, 0.2, 4.0, 14.0) == (0.0, 0.0)
+    for name in ("spring", "pendulum", "spherical"):
+        assert bauer_shared(MODEL_IDS[name], 0.1, 0.2, 4.0, 14.0) == (0.0, 0.0)
 
 
 def test_burnout_memo_follows_every_input_it_reads():

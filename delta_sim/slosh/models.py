@@ -106,16 +106,17 @@ def bauer_shared(model, y, z, omega, gbar):
     needs several of them (the vehicle's coupling, ``tank_forcing``) and passed to their
     ``*_with`` forms. ``k = omega^2 / gbar`` (``C_s / a``, the paraboloid's curvature, Eq 16)
     and ``c = k^2 / (1 + k^2 r^2)`` (Sherman-Morrison's factor for the metric ``I + k^2 delta
-    delta^T``); ``(0, 0)`` for the other models, which do not use them. Each kernel would
-    otherwise divide for them itself: eight divisions per tank and evaluation where four are
-    distinct, behind each kernel's model branches, where LLVM cannot merge them when the
-    model is a run-time value (docs/vehicle.md section 8, fifteenth pass). The same
-    expressions as the kernels had, so the same bits."""
-    if model == BAUER_EQ20 or model == BAUER:
-        k = omega * omega / gbar
-        k2 = k * k
-        return k, k2 / (1.0 + k2 * (y * y + z * z))
-    return 0.0, 0.0
+    delta^T``); ``(0, 0)`` for the spring, the pendulum and the spherical pendulum, which do not
+    use them (every other id takes :func:`slosh_accel`'s Bauer branch, as before). Each kernel
+    would otherwise divide for them itself: k four times and c twice, six divisions per tank and
+    evaluation where two are distinct, behind each kernel's model branches, where LLVM cannot
+    merge them when the model is a run-time value (docs/vehicle.md section 8, fifteenth pass).
+    The same expressions as the kernels had, so the same bits."""
+    if model == SPRING or model == PENDULUM or model == SPHERICAL:
+        return 0.0, 0.0
+    k = omega * omega / gbar
+    k2 = k * k
+    return k, k2 / (1.0 + k2 * (y * y + z * z))
 
 
 @kernel(inline=True)

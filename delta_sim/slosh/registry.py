@@ -23,7 +23,8 @@ closed-form branch in the vehicle's coupling (``affine_coefficients`` and ``axia
 tests/test_coupling_conservation.py). The kernels the coupling calls have ``*_with`` forms
 that take the factors ``bauer_shared`` computes once per tank; the public kernels wrap them.
 Adding a model: its entry and constant here, its branches in those kernels (their ``*_with``
-forms); every list of names follows.
+forms) and in ``bauer_shared`` (which models get the Bauer factors); every list of names
+follows.
 
 This module imports nothing but the standard library, so the report and the schemas can read
 it without compiling anything.
